@@ -70,6 +70,17 @@ impl WatertightRay {
     /// Returns (t, b1, b2) for a hit with 0 < t < tmax.
     #[inline(always)]
     fn intersect(&self, tri: &[Vec3A; 3], tmax: f32) -> Option<(f32, f32, f32)> {
+        self.intersect_with(tri, tmax, true)
+    }
+
+    /// `conservative` also rejects hits whose t rounding alone could have made positive.
+    #[inline(always)]
+    fn intersect_with(
+        &self,
+        tri: &[Vec3A; 3],
+        tmax: f32,
+        conservative: bool,
+    ) -> Option<(f32, f32, f32)> {
         let [kx, ky, kz] = self.k;
         let s = self.shear;
         let sheared = |p: Vec3A| {
@@ -107,6 +118,31 @@ impl WatertightRay {
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
         if !(t > 0.0 && t < tmax) {
+            return None;
+        }
+        if !conservative {
+            return Some((t, e1 * inv_det, e2 * inv_det));
+        }
+        // A t that rounding alone could make positive is no hit: a ray leaving a surface whose
+        // error bound is zero (a plane on a coordinate plane) would otherwise meet it again at
+        // t ≈ 1e-6. Conservative bound on the error of t from pbrt-v4 (Pharr, Jakob & Humphreys
+        // 2023, section 6.8.7, "Robust Triangle Intersections").
+        let gamma = |n: f32| {
+            let e = n * f32::EPSILON * 0.5;
+            e / (1.0 - e)
+        };
+        let max_zt = (p0z.abs().max(p1z.abs()).max(p2z.abs()) * s.z).abs();
+        let max_xt = p0x.abs().max(p1x.abs()).max(p2x.abs());
+        let max_yt = p0y.abs().max(p1y.abs()).max(p2y.abs());
+        let delta_z = gamma(3.0) * max_zt;
+        let delta_x = gamma(5.0) * (max_xt + max_zt);
+        let delta_y = gamma(5.0) * (max_yt + max_zt);
+        let delta_e = 2.0 * (gamma(2.0) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_t = 3.0
+            * (gamma(3.0) * max_e * max_zt + delta_e * max_zt + delta_z * max_e)
+            * inv_det.abs();
+        if t <= delta_t {
             return None;
         }
         Some((t, e1 * inv_det, e2 * inv_det))
@@ -172,33 +208,68 @@ impl Accel {
     /// obvhs classifies a direction component as negative by `d < 0.0` but inverts it with its
     /// sign, so a component of -0.0 gets a negative inverse on a "positive" axis and the slab
     /// test misses every node (seen with `-Vec3::Z`). Adding +0.0 turns -0.0 into +0.0.
-    fn obvhs_ray(ray: &Ray) -> obvhs::ray::Ray {
+    ///
+    /// obvhs' CwBvh also culls every child box the ray leaves before t = 1e-4 (a fixed
+    /// `EPSILON` in its node test, obvhs 0.4 `cwbvh/node.rs`), so a wall closer than 1e-4
+    /// scene units is never found: inside a dense medium (free paths of 0.1 µm at
+    /// σt = 1e4 mm⁻¹) walks slipped through the surface. The traversal therefore starts
+    /// `shift` behind the true origin, where every hit in (0, tmax) lies beyond that cull
+    /// distance; the triangle test keeps the true origin, so distances are exact and nothing
+    /// behind the origin is accepted. Callbacks convert: true t = traversal t − shift.
+    fn obvhs_ray(ray: &Ray) -> (obvhs::ray::Ray, f32) {
+        const CULL_GUARD: f32 = 2e-4;
+        // Large coordinates round a small step away: the shift also covers a few ulps.
+        let shift = CULL_GUARD + ray.origin.abs().max_element() * 4.0 * f32::EPSILON;
         let dir = ray.dir + Vec3::ZERO;
-        obvhs::ray::Ray::new(ray.origin.into(), dir.into(), 0.0, ray.tmax)
+        let origin = ray.origin - dir * shift;
+        (
+            obvhs::ray::Ray::new(origin.into(), dir.into(), 0.0, ray.tmax + shift),
+            shift,
+        )
     }
 
-    /// The closest hit in (0, tmax).
+    /// The closest hit in (0, tmax), beyond the rounding error of t.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.closest(ray, u32::MAX, true)
+    }
+
+    /// The closest hit in (0, tmax) on any triangle but `skip` (a scene triangle index),
+    /// however close: a ray may then start exactly on that triangle, with no offset along the
+    /// normal, and a wall a rounding error away is still found. The volumetric walk needs
+    /// both: pbrt-v4's conservative offset is ~100 ulps of the coordinates (1.2e-5 at 6
+    /// units), a tenth of a free path at σt = 1e4 mm⁻¹, and would be skipped unattenuated by
+    /// every walk that starts at a wall; and a scattering point next to a wall must meet it.
+    pub fn intersect_skipping(&self, ray: &Ray, skip: u32) -> Option<Hit> {
+        self.closest(ray, skip, false)
+    }
+
+    fn closest(&self, ray: &Ray, skip: u32, conservative: bool) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let wr = WatertightRay::new(ray.origin, ray.dir);
         let mut hit = RayHit::none();
-        let mut best = (0.0f32, 0.0f32);
-        let found = bvh.ray_traverse(Self::obvhs_ray(ray), &mut hit, |r, id| {
-            match wr.intersect(&self.triangles[id], r.tmax) {
-                Some((t, b1, b2)) => {
-                    best = (b1, b2);
-                    t
+        let mut best = (0.0f32, 0.0f32, 0.0f32);
+        let (traversal, shift) = Self::obvhs_ray(ray);
+        let found = bvh.ray_traverse(traversal, &mut hit, |r, id| {
+            if self.scene_index[id] == skip {
+                return f32::INFINITY;
+            }
+            match wr.intersect_with(&self.triangles[id], ray.tmax, conservative) {
+                // Accept exactly when obvhs will (`t < tmax` on the traversal's scale), so
+                // that `best` always belongs to the primitive obvhs reports.
+                Some((t, b1, b2)) if t + shift < r.tmax => {
+                    best = (t, b1, b2);
+                    t + shift
                 }
-                None => f32::INFINITY,
+                _ => f32::INFINITY,
             }
         });
-        // `best` holds the barycentrics of the last accepted hit, which is the closest, since
-        // traversal only accepts hits that shorten the ray.
+        // `best` holds the last accepted hit, which is the closest, since traversal only
+        // accepts hits that shorten the ray.
         found.then(|| Hit {
-            t: hit.t,
+            t: best.0,
             triangle: self.scene_index[hit.primitive_id as usize],
-            b1: best.0,
-            b2: best.1,
+            b1: best.1,
+            b2: best.2,
         })
     }
 
@@ -208,9 +279,10 @@ impl Accel {
             return false;
         };
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        !bvh.ray_traverse_miss(Self::obvhs_ray(ray), |r, id| {
-            wr.intersect(&self.triangles[id], r.tmax)
-                .map_or(f32::INFINITY, |h| h.0)
+        let (traversal, shift) = Self::obvhs_ray(ray);
+        !bvh.ray_traverse_miss(traversal, |_, id| {
+            wr.intersect(&self.triangles[id], ray.tmax)
+                .map_or(f32::INFINITY, |h| h.0 + shift)
         })
     }
 
@@ -221,12 +293,12 @@ impl Accel {
         out.clear();
         let Some(bvh) = self.bvh.as_ref() else { return };
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        bvh.ray_traverse_anyhit(Self::obvhs_ray(ray), |r, id| {
+        bvh.ray_traverse_anyhit(Self::obvhs_ray(ray).0, |_, id| {
             let triangle = self.scene_index[id];
             if !keep(triangle) {
                 return;
             }
-            if let Some((t, b1, b2)) = wr.intersect(&self.triangles[id], r.tmax) {
+            if let Some((t, b1, b2)) = wr.intersect(&self.triangles[id], ray.tmax) {
                 out.push(Hit {
                     t,
                     triangle,
@@ -277,9 +349,10 @@ pub fn measure_bvh2(
                 .filter(|ray| {
                     let wr = WatertightRay::new(ray.origin, ray.dir);
                     let mut hit = RayHit::none();
-                    bvh.ray_traverse(Accel::obvhs_ray(ray), &mut hit, |r, id| {
-                        wr.intersect(&ordered[id], r.tmax)
-                            .map_or(f32::INFINITY, |h| h.0)
+                    let (traversal, shift) = Accel::obvhs_ray(ray);
+                    bvh.ray_traverse(traversal, &mut hit, |_, id| {
+                        wr.intersect(&ordered[id], ray.tmax)
+                            .map_or(f32::INFINITY, |h| h.0 + shift)
                     })
                 })
                 .count()

@@ -211,7 +211,7 @@ pub fn translucent_row(
 }
 
 /// The random walk on a translucent scene: every translucent material switched to
-/// `model = "random-walk"` (homogeneous media only). Returns (ns per sample, walk steps per
+/// `model = "random-walk"` (homogeneous or layered interiors). Returns (ns per sample, walk steps per
 /// second), or None if a material cannot be walked.
 pub fn random_walk_timing(path: &std::path::Path, spp: u32) -> crate::Result<Option<(f64, f64)>> {
     use crate::scene::desc::{MaterialDesc, SceneDesc};

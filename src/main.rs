@@ -92,11 +92,30 @@ enum Command {
     ProfileBench,
     /// Measure approximations against the random-walk reference. With --profile: each radial
     /// model's R(r) and Rd against the walk's radial exitance on a half-space, per channel.
+    /// How far each subsurface method is from the random-walk reference, and what it costs:
+    /// in a scene (error against time per method, with bias floors and the crossover), or for
+    /// a profile alone (`--profile`: R(r) against the walk's radial exitance).
     Accuracy {
+        /// A scene with translucent materials.
+        #[arg(required_unless_present = "profile", conflicts_with = "profile")]
+        scene: Option<PathBuf>,
         /// A homogeneous preset (apple ... wholemilk) or parameters, as for `lucent profile`.
-        #[arg(long, num_args = 1.., required = true)]
+        #[arg(long, num_args = 1..)]
         profile: Vec<String>,
-        #[arg(long = "model", value_enum, default_values_t = [lucent::profile::ModelKind::Dipole, lucent::profile::ModelKind::BetterDipole, lucent::profile::ModelKind::Burley])]
+        /// Scene mode: samples per pixel of the random-walk reference.
+        #[arg(long, default_value_t = 256)]
+        reference_spp: u32,
+        /// Scene mode: the budgets, in samples per pixel.
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8, 16])]
+        budgets: Vec<u32>,
+        /// Scene mode: where accuracy.md, accuracy.json and accuracy.svg go.
+        #[arg(long, default_value = "accuracy")]
+        out: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// The models to compare (profile mode: dipole, better-dipole, burley by default; scene
+        /// mode: every applicable model, each with and without single scattering, and the walk).
+        #[arg(long = "model", value_enum)]
         models: Vec<lucent::profile::ModelKind>,
         /// Walks per channel.
         #[arg(long, default_value_t = 200_000)]
@@ -290,8 +309,17 @@ fn run_render(
     } else {
         format!("{} and {}", exr_path.display(), png_path.display())
     };
+    // Only scenes with a random walk have walk figures to report.
+    let walks = if s.trace.walk_steps > 0 {
+        format!(
+            ", {} walk steps ({} walks escaped a mesh)",
+            s.trace.walk_steps, s.trace.walks_escaped
+        )
+    } else {
+        String::new()
+    };
     out!(
-        "lucent: {}x{} at {} spp in {:.2} s (+{:.2} s loading {} triangles): {} rays ({} probes, {} exits found, {} single-scatter samples), {:.2} Mrays/s, {} samples, {} NaN/Inf samples dropped, {} degenerate triangles skipped; wrote {}",
+        "lucent: {}x{} at {} spp in {:.2} s (+{:.2} s loading {} triangles): {} rays ({} probes, {} exits found, {} single-scatter samples{walks}), {:.2} Mrays/s, {} samples, {} NaN/Inf samples dropped, {} degenerate triangles skipped; wrote {}",
         scene.film.width,
         scene.film.height,
         options.spp,
@@ -515,9 +543,7 @@ fn run_profile(
             file: path.to_path_buf(),
             message: e,
         })?;
-        let tmp = path.with_extension("svg.partial");
-        std::fs::write(&tmp, svg).map_err(|e| Error::io(&tmp, "could not write", e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "could not move into place", e))?;
+        write_text_atomic(path, &svg)?;
     }
     if json {
         out!(
@@ -551,7 +577,7 @@ fn run_bench_translucent(scenes: &[String], spp: u32, repeats: usize) -> Result<
         let r = lucent::bench::translucent_row(path, &translucent, &opaque, spp, repeats);
         let walk = match lucent::bench::random_walk_timing(Path::new(path), spp)? {
             Some((ns, steps)) => (format!("{ns:.0} ns"), format!("{:.2}", steps / 1e6)),
-            None => ("n/a (layered)".to_string(), "-".to_string()),
+            None => ("n/a".to_string(), "-".to_string()),
         };
         out!(
             "{:24} {:>11.0} ns {:>11.0} ns {:>7.2}x {:>12.2} {:>12.2} {:>14} {:>14}",
@@ -568,13 +594,127 @@ fn run_bench_translucent(scenes: &[String], spp: u32, repeats: usize) -> Result<
     Ok(())
 }
 
+/// Writes `text` to `path` through a temporary sibling and a rename, so a failure never leaves
+/// a truncated file or replaces a good one.
+fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.partial",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("out")
+    ));
+    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, "could not write", e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "could not move into place", e))
+}
+
+fn run_accuracy_scene(
+    scene_path: &Path,
+    reference_spp: u32,
+    budgets: &[u32],
+    models: &[lucent::profile::ModelKind],
+    out_dir: &Path,
+    threads: Option<usize>,
+) -> Result<()> {
+    use lucent::reference::scene_accuracy::{self, AccuracyOptions, Method};
+    let cli = Path::new("command line");
+    if budgets.is_empty() || budgets.contains(&0) || budgets.windows(2).any(|w| w[0] >= w[1]) {
+        return Err(Error::input(
+            cli,
+            "--budgets",
+            format!("{budgets:?} is not an increasing list of positive sample counts"),
+            "give e.g. --budgets 1,2,4,8,16",
+        ));
+    }
+    if reference_spp < 2 * budgets[budgets.len() - 1] {
+        return Err(Error::input(
+            cli,
+            "--reference-spp",
+            format!(
+                "{reference_spp} spp is no reference for budgets up to {}",
+                budgets[budgets.len() - 1]
+            ),
+            "give the reference at least twice the largest budget (16x is better)",
+        ));
+    }
+    let text = std::fs::read_to_string(scene_path)
+        .map_err(|e| Error::io(scene_path, "could not read the scene", e))?;
+    let desc = lucent::scene::desc::SceneDesc::parse(&text, scene_path)?;
+    let methods: Vec<Method> = Method::all()
+        .into_iter()
+        .filter(|m| models.is_empty() || models.contains(&m.model))
+        .collect();
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| Error::io(out_dir, "could not create the output folder", e))?;
+    let options = AccuracyOptions {
+        reference_spp,
+        budgets_spp: budgets.to_vec(),
+        methods,
+        seed: 7,
+    };
+    let renders = 2 + 2 * budgets.len() * options.methods.len();
+    let progress = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(renders as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} measuring [{bar:40}] {pos}/{len} renders, {elapsed} elapsed, eta {eta}",
+            )
+            .unwrap()
+            .progress_chars("=> "),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let pool = thread_pool(threads)?;
+    let start = std::time::Instant::now();
+    let report =
+        pool.install(|| scene_accuracy::measure(&desc, scene_path, &options, &progress))?;
+    progress.finish_and_clear();
+    let markdown = scene_accuracy::to_markdown(&report);
+    let svg = scene_accuracy::to_svg(&report).map_err(|e| Error::Output {
+        file: out_dir.join("accuracy.svg"),
+        message: e,
+    })?;
+    write_text_atomic(&out_dir.join("accuracy.md"), &markdown)?;
+    write_text_atomic(
+        &out_dir.join("accuracy.json"),
+        &serde_json::to_string_pretty(&report).expect("numbers serialize"),
+    )?;
+    write_text_atomic(&out_dir.join("accuracy.svg"), &svg)?;
+    out!("{}", markdown.trim_end());
+    let points = || report.curves.iter().flat_map(|c| c.points.iter());
+    let samples: u64 = points().map(|p| 2 * p.samples).sum::<u64>()
+        + u64::from(report.reference_spp) * u64::from(report.width * report.height);
+    let rays: u64 = points().map(|p| 2 * p.rays).sum::<u64>() + report.reference_rays;
+    let seconds = start.elapsed().as_secs_f64();
+    out!(
+        "lucent accuracy: {} renders in {:.1} s, {} samples, {} rays, {:.2} Mrays/s; wrote {}",
+        renders,
+        seconds,
+        samples,
+        rays,
+        rays as f64 / seconds / 1e6,
+        out_dir.join("accuracy.{md,json,svg}").display()
+    );
+    Ok(())
+}
+
 fn run_accuracy_profile(
     material: &[String],
     models: &[lucent::profile::ModelKind],
     walks: u64,
     json: bool,
 ) -> Result<()> {
+    use lucent::profile::ModelKind;
     let cli = Path::new("command line");
+    let default_models = [
+        ModelKind::Dipole,
+        ModelKind::BetterDipole,
+        ModelKind::Burley,
+    ];
+    let models = if models.is_empty() {
+        &default_models[..]
+    } else {
+        models
+    };
     let spec =
         lucent::profile::report::parse_material(material, lucent::profile::FdrMethod::EganHilgeman)
             .map_err(|e| Error::input(cli, "--profile", e, "see `lucent profile --help`"))?;
@@ -582,8 +722,8 @@ fn run_accuracy_profile(
         return Err(Error::input(
             cli,
             "--profile",
-            "the random walk simulates homogeneous media only, so far",
-            "choose a homogeneous preset or coefficients",
+            "the radial comparison is for homogeneous media (a stack's walk is measured in a scene)",
+            "choose a homogeneous preset or coefficients, or run `lucent accuracy SCENE`",
         ));
     }
     if walks == 0 {
@@ -648,10 +788,20 @@ fn main() -> ExitCode {
         ),
         Command::ProfileBench => run_profile_bench(),
         Command::Accuracy {
+            scene: Some(scene),
+            reference_spp,
+            budgets,
+            out,
+            threads,
+            models,
+            ..
+        } => run_accuracy_scene(&scene, reference_spp, &budgets, &models, &out, threads),
+        Command::Accuracy {
             profile,
             models,
             walks,
             json,
+            ..
         } => run_accuracy_profile(&profile, &models, walks, json),
         Command::BenchTranslucent {
             scenes,

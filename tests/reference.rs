@@ -28,6 +28,135 @@ fn half_space_reflectance_matches_chandrasekhar() {
     }
 }
 
+/// The walk's reflectance and transmittance must equal `expected` within 4 standard errors
+/// plus `tolerance`, what the reference itself leaves open (half its last published digit, or
+/// the adding-doubling discretization).
+fn assert_walk_matches(
+    m: &SlabMedium,
+    walks: u64,
+    expected: (f64, f64),
+    tolerance: f64,
+    what: &str,
+) {
+    let tally = simulate(m, walks, 17, 0.1, 10);
+    let (r, r_err) = tally.reflectance();
+    let (t, t_err) = tally.transmittance();
+    let r = r + tally.specular;
+    assert!(
+        (r - expected.0).abs() < 4.0 * r_err + tolerance,
+        "{what}: walk R = {r} ± {r_err}, reference {}",
+        expected.0
+    );
+    assert!(
+        (t - expected.1).abs() < 4.0 * t_err + tolerance,
+        "{what}: walk T = {t} ± {t_err}, reference {}",
+        expected.1
+    );
+}
+
+#[test]
+fn walk_reproduces_published_radiative_transfer_values() {
+    // The MCML manual (Wang & Jacques 1992, chapter 6) collects the published references.
+    // Table 6.1, van de Hulst 1980: an index-matched, forward-scattering slab, μa = 1,
+    // μs = 9 mm⁻¹, g = 0.75, d = 0.2 mm: Rd = 0.09739, Tt = 0.66096.
+    let matched_forward = SlabMedium {
+        sigma_a: 1.0,
+        sigma_s: 9.0,
+        g: 0.75,
+        eta_top: 1.0,
+        eta_bottom: 1.0,
+        thickness_mm: 0.2,
+    };
+    assert_walk_matches(
+        &matched_forward,
+        200_000,
+        (0.09739, 0.66096),
+        5e-6,
+        "Table 6.1",
+    );
+    // Table 6.2, Giovanelli 1955: a mismatched (n = 1.5), isotropic half-space, a = 0.9:
+    // total reflectance with the 0.04 specular 0.2600, to one unit of its last digit.
+    assert_walk_matches(
+        &half_space(0.9, 0.0, 1.5),
+        200_000,
+        (0.2600, 0.0),
+        1e-4,
+        "Table 6.2",
+    );
+}
+
+#[test]
+fn layered_walk_reproduces_the_published_three_layer_tissue() {
+    // The MCML manual (Wang & Jacques 1992, chapter 6, Tables 6.6 and 6.7): three layers of
+    // n = 1.37 in air, (μa, μs, g, d) = (0.1, 10, 0.9, 1), (0.1, 1, 0, 1), (0.2, 1, 0.7, 2) in
+    // mm⁻¹ and mm. Rd: MCML 0.2375, Gardner 0.2381; Tt: MCML 0.0965, Gardner 0.0974. No
+    // standard errors were published, so the walk must lie within 4 of its own standard errors
+    // of their mean, widened by their spread.
+    use lucent::reference::random_walk::{StackLayer, simulate_stack};
+    let layer = |sigma_a, sigma_s, g, thickness_mm| StackLayer {
+        sigma_a,
+        sigma_s,
+        g,
+        thickness_mm,
+    };
+    let layers = [
+        layer(0.1, 10.0, 0.9, 1.0),
+        layer(0.1, 1.0, 0.0, 1.0),
+        layer(0.2, 1.0, 0.7, 2.0),
+    ];
+    let tally = simulate_stack(&layers, 1.37, 1.37, 100_000, 23, 0.1, 10);
+    let (r, r_err) = tally.reflectance();
+    let (t, t_err) = tally.transmittance();
+    let (r_ref, r_spread) = ((0.2375 + 0.2381) / 2.0, 0.0006);
+    let (t_ref, t_spread) = ((0.0965 + 0.0974) / 2.0, 0.0009);
+    assert!(
+        (r - r_ref).abs() < 4.0 * r_err + r_spread,
+        "Rd = {r} ± {r_err}, published {r_ref} ± {r_spread}"
+    );
+    assert!(
+        (t - t_ref).abs() < 4.0 * t_err + t_spread,
+        "Tt = {t} ± {t_err}, published {t_ref} ± {t_spread}"
+    );
+}
+
+#[test]
+fn walk_matches_adding_doubling_where_no_table_reaches() {
+    // Mismatched and strongly forward-scattering, the combination skin and milk need: the
+    // adding-doubling solution (its discretization error is below 1e-4, checked in its own
+    // tests) against the walk, a slab and a half-space.
+    use lucent::reference::adding_doubling::{AdSlab, normal_incidence};
+    for (omega, g, eta, thickness_mm, walks) in [
+        (0.95, 0.9, 1.4, 4.0, 200_000),
+        (0.99, 0.8, 1.33, f64::INFINITY, 100_000),
+    ] {
+        let ad = normal_incidence(
+            &AdSlab {
+                albedo: omega,
+                optical_thickness: thickness_mm,
+                g,
+                eta_top: eta,
+                eta_bottom: eta,
+            },
+            24,
+        );
+        let m = SlabMedium {
+            sigma_a: 1.0 - omega,
+            sigma_s: omega,
+            g,
+            eta_top: eta,
+            eta_bottom: eta,
+            thickness_mm,
+        };
+        assert_walk_matches(
+            &m,
+            walks,
+            (ad.specular + ad.reflectance, ad.transmittance),
+            1e-4,
+            &format!("ω = {omega}, g = {g}, η = {eta}, d = {thickness_mm} mfp"),
+        );
+    }
+}
+
 #[test]
 fn conservative_slab_conserves_energy_through_mismatched_boundaries() {
     // No absorption: every walk leaves, through the top or the bottom, with the weight it
@@ -72,7 +201,11 @@ fn albedo_near_one_walks_finish_long_and_unbiased() {
 fn dipole_error_against_the_walk_grows_as_albedo_falls() {
     // Diffusion is exact only in the limit of high albedo; its relative error in the total
     // reflectance of a half-space (here normal incidence, index-matched, isotropic) grows as
-    // absorption rises. The walk is the reference.
+    // absorption rises. The walk is the reference. The bound on the dipole's error is known
+    // exactly here: Chandrasekhar's solution 1 − H(1)√(1 − ω) (1960, chapter V) is the true
+    // value, so the dipole may differ from the walk by |dipole − exact| plus the walk's noise.
+    // (To first order in √(1 − ω) that is (H(1) − (5/3)√3)·√(1 − ω) = 0.021√(1 − ω): H(1) =
+    // 2.908 against the dipole's 2.887 of Jensen et al. 2001's Rd with A = 1.)
     let mut previous = 0.0;
     let mut report = Vec::new();
     for omega in [0.999, 0.99, 0.9, 0.7] {
@@ -87,6 +220,11 @@ fn dipole_error_against_the_walk_grows_as_albedo_falls() {
         let dipole = lucent::profile::dipole::Dipole::new(&c, lucent::profile::FdrMethod::Exact)
             .total_reflectance();
         let relative = (dipole - walk).abs() / walk;
+        let known = (dipole - plane_albedo(omega, 1.0)).abs();
+        assert!(
+            (dipole - walk).abs() < known + 4.0 * err,
+            "ω = {omega}: dipole {dipole} against walk {walk} ± {err}; known error {known}"
+        );
         report.push(format!(
             "ω = {omega}: dipole {dipole:.4}, walk {walk:.4} ± {err:.4}, error {:.1}%",
             100.0 * relative
@@ -222,4 +360,103 @@ fn profile_accuracy_report_comes_from_real_walks() {
     assert!(
         !skin.status.success() && String::from_utf8_lossy(&skin.stderr).contains("homogeneous")
     );
+}
+
+#[test]
+fn layered_interior_in_the_renderer_matches_the_planar_stack() {
+    // Skin-like layers inside one object: a sphere of 500 mm radius (locally a half-space for
+    // light that diffuses a few mm) with interfaces 1 and 2 mm below its surface, seen
+    // head-on under a unit sky, must show per channel the planar walk's total reflectance
+    // (reciprocity, as above), specular included. The planar stack walk is itself checked
+    // against the published three-layer tissue. Channels differ in absorption, so the
+    // chromatic free-path MIS crosses the interfaces too.
+    use lucent::reference::random_walk::{StackLayer, simulate_stack};
+    let absorption = [1.0, 2.0, 0.5];
+    // (σa, σs, g, d) of each layer for absorption factor 1, mm⁻¹ and mm.
+    let layers = [
+        (0.1, 10.0, 0.9, 1.0),
+        (0.1, 1.0, 0.0, 1.0),
+        (0.2, 1.0, 0.7, f64::INFINITY),
+    ];
+    let eta = 1.4;
+    let layer_toml: Vec<String> = layers
+        .iter()
+        .map(|(sa, ss, g, d)| {
+            let thickness = if d.is_finite() {
+                format!(", thickness_mm = {d}")
+            } else {
+                String::new()
+            };
+            format!(
+                "{{ sigma_a = [{}, {}, {}], sigma_s_prime = [{s}, {s}, {s}], g = {g}{thickness} }}",
+                sa * absorption[0],
+                sa * absorption[1],
+                sa * absorption[2],
+                s = ss * (1.0 - g),
+            )
+        })
+        .collect();
+    let text = format!(
+        r#"
+scale_mm_per_unit = 1.0
+[camera]
+position = [0.0, 0.0, 2000.0]
+target = [0.0, 0.0, 0.0]
+fov_deg = 0.05
+[film]
+width = 8
+height = 8
+spp = 1
+[materials.skin]
+type = "translucent"
+model = "random-walk"
+ior = {eta}
+layers = [{}]
+[[objects]]
+shape = "sphere"
+subdivisions = 5
+material = "skin"
+scale = 500.0
+[[lights]]
+type = "environment"
+radiance = [1.0, 1.0, 1.0]
+"#,
+        layer_toml.join(", ")
+    );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), text).unwrap();
+    let scene = lucent::scene::load_scene(&dir.path().join("s.toml")).unwrap();
+    let volume = scene.materials[0].volume.as_ref().unwrap();
+    assert_eq!(volume.layers.len(), 3);
+    let out = lucent::render::render(
+        &scene,
+        lucent::render::RenderOptions { spp: 512, seed: 5 },
+        &indicatif::ProgressBar::hidden(),
+    );
+    // At coordinates of 500 (ulps of 3e-5 mm) a few walks out of 32768 round out of the
+    // mesh and are ended; allow 0.1%, a tenth of the tolerance below.
+    assert!(out.stats.trace.walks_escaped * 1000 < 64 * 512);
+    for c in 0..3 {
+        let stack: Vec<StackLayer> = layers
+            .iter()
+            .map(|&(sa, ss, g, d)| StackLayer {
+                sigma_a: sa * absorption[c],
+                sigma_s: ss,
+                g,
+                thickness_mm: d,
+            })
+            .collect();
+        let tally = simulate_stack(&stack, eta, eta, 100_000, 31 + c as u64, 0.1, 10);
+        let (r, r_err) = tally.reflectance();
+        let expected = r + tally.specular;
+        let values: Vec<f64> = out.image.pixels.iter().map(|p| p[c] as f64).collect();
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let var =
+            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64;
+        let err = (var / values.len() as f64).sqrt();
+        assert!(
+            (mean - expected).abs() < 4.0 * (err * err + r_err * r_err).sqrt() + 1e-3,
+            "channel {c}: rendered {mean} ± {err}, planar stack {expected} ± {r_err}"
+        );
+    }
 }

@@ -246,18 +246,42 @@ mod tests {
     }
 }
 
-/// The interior of a translucent object simulated by the volumetric random walk: a
-/// homogeneous medium per channel, in mm⁻¹, under the material's boundary BSDF.
+/// The interior of a translucent object simulated by the volumetric random walk, under the
+/// material's boundary BSDF: layers by depth below the surface, top first (one for a
+/// homogeneous medium), the last filling the rest. Their interfaces are copies of the mesh
+/// moved inwards along its normals, index-matched.
 #[derive(Clone, Debug)]
 pub struct Volume {
-    pub sigma_a_per_mm: [f64; 3],
-    pub sigma_s_per_mm: [f64; 3],
-    pub g: f64,
+    pub layers: Vec<VolumeLayer>,
     pub scale_mm_per_unit: f64,
 }
 
-impl Volume {
+/// One layer of a `Volume`, per channel in mm⁻¹; one phase function for all channels, since
+/// the walk turns once for all three.
+#[derive(Clone, Debug)]
+pub struct VolumeLayer {
+    pub sigma_a_per_mm: [f64; 3],
+    pub sigma_s_per_mm: [f64; 3],
+    pub g: f64,
+    /// `f64::INFINITY` for the last layer.
+    pub thickness_mm: f64,
+}
+
+impl VolumeLayer {
     pub fn sigma_t_per_mm(&self) -> [f64; 3] {
         [0, 1, 2].map(|c| self.sigma_a_per_mm[c] + self.sigma_s_per_mm[c])
+    }
+}
+
+impl Volume {
+    /// Depths of the internal interfaces below the surface, in mm.
+    pub fn interface_depths_mm(&self) -> Vec<f64> {
+        let mut depth = 0.0;
+        let mut out = Vec::new();
+        for l in &self.layers[..self.layers.len().saturating_sub(1)] {
+            depth += l.thickness_mm;
+            out.push(depth);
+        }
+        out
     }
 }

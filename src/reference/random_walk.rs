@@ -80,15 +80,46 @@ fn scatter(dir: DVec3, cos: f64, phi: f64) -> DVec3 {
     (dir * cos + (u * phi.cos() + v * phi.sin()) * sin).normalize()
 }
 
+/// One layer of a stack, in mm⁻¹ and mm (`f64::INFINITY` thick for a semi-infinite last
+/// layer).
+#[derive(Clone, Copy, Debug)]
+pub struct StackLayer {
+    pub sigma_a: f64,
+    pub sigma_s: f64,
+    pub g: f64,
+    pub thickness_mm: f64,
+}
+
 /// Runs `walks` walks with their own random streams (`seed`), z downwards from the surface.
 pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize) -> WalkTally {
-    let sigma_t = m.sigma_a + m.sigma_s;
-    let albedo = if sigma_t > 0.0 {
-        m.sigma_s / sigma_t
-    } else {
-        0.0
+    let layer = StackLayer {
+        sigma_a: m.sigma_a,
+        sigma_s: m.sigma_s,
+        g: m.g,
+        thickness_mm: m.thickness_mm,
     };
-    let t_in = 1.0 - fresnel_inside(1.0, 1.0 / m.eta_top);
+    simulate_stack(&[layer], m.eta_top, m.eta_bottom, walks, seed, bin_mm, bins)
+}
+
+/// The walk through a stack of index-matched layers, top first, between boundaries of
+/// relative index `eta_top` and `eta_bottom`. At an internal interface the flight stops and a
+/// new one is drawn in the next layer: free paths are memoryless, so this is exact.
+pub fn simulate_stack(
+    layers: &[StackLayer],
+    eta_top: f64,
+    eta_bottom: f64,
+    walks: u64,
+    seed: u64,
+    bin_mm: f64,
+    bins: usize,
+) -> WalkTally {
+    // Depth of each layer's top, and of the stack's bottom last.
+    let mut tops = vec![0.0];
+    for l in layers {
+        tops.push(tops.last().copied().unwrap_or(0.0) + l.thickness_mm);
+    }
+    let thickness = tops[layers.len()];
+    let t_in = 1.0 - fresnel_inside(1.0, 1.0 / eta_top);
     let mut tally = WalkTally {
         walks,
         specular: 1.0 - t_in,
@@ -103,26 +134,43 @@ pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize)
         let mut dir = DVec3::new(0.0, 0.0, 1.0);
         let mut weight = t_in;
         let mut steps = 0u64;
+        let mut k = 0usize;
         loop {
             steps += 1;
-            let t = -(1.0 - rnd()).ln() / sigma_t;
-            let next = pos + dir * t;
-            let (crossing, exit_top) = if next.z < 0.0 {
-                (Some(-pos.z / dir.z), true)
-            } else if next.z > m.thickness_mm {
-                (Some((m.thickness_mm - pos.z) / dir.z), false)
+            let layer = &layers[k];
+            let sigma_t = layer.sigma_a + layer.sigma_s;
+            let t = if sigma_t > 0.0 {
+                -(1.0 - rnd()).ln() / sigma_t
+            } else if dir.z != 0.0 {
+                f64::INFINITY
             } else {
-                (None, false)
+                break; // parallel to the faces of a clear layer: it never leaves
             };
-            if let Some(tb) = crossing {
-                pos += dir * tb;
+            let next = pos + dir * t;
+            // The layer's faces: the flight may end on one of them first.
+            let (top, bottom) = (tops[k], tops[k + 1]);
+            let face = if next.z < top {
+                Some((top, true))
+            } else if next.z > bottom {
+                Some((bottom, false))
+            } else {
+                None
+            };
+            if let Some((z, upwards)) = face {
+                pos += dir * ((z - pos.z) / dir.z);
+                pos.z = z;
+                let outer = if upwards { k == 0 } else { z >= thickness };
+                if !outer {
+                    k = if upwards { k - 1 } else { k + 1 };
+                    continue;
+                }
                 let cos = dir.z.abs();
-                let eta = if exit_top { m.eta_top } else { m.eta_bottom };
+                let eta = if upwards { eta_top } else { eta_bottom };
                 if rnd() < fresnel_inside(cos, eta) {
                     dir.z = -dir.z; // internal reflection
                     continue;
                 }
-                if exit_top {
+                if upwards {
                     tally.reflected += weight;
                     tally.reflected_sq += weight * weight;
                     let r = (pos.x * pos.x + pos.y * pos.y).sqrt();
@@ -137,7 +185,7 @@ pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize)
                 break;
             }
             pos = next;
-            weight *= albedo;
+            weight *= layer.sigma_s / sigma_t;
             // Russian roulette below 1/10 of the entering weight: survivors are reweighted, so
             // the expectation is unchanged however long the walk.
             if weight < 0.1 * t_in {
@@ -149,7 +197,7 @@ pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize)
             }
             dir = scatter(
                 dir,
-                sample_hg_cos(m.g, rnd()),
+                sample_hg_cos(layer.g, rnd()),
                 2.0 * std::f64::consts::PI * rnd(),
             );
         }
@@ -172,6 +220,26 @@ mod tests {
                 .sum::<f64>()
                 / n as f64;
             assert!((mean - g).abs() < 2e-3, "g = {g}: {mean}");
+        }
+    }
+
+    #[test]
+    fn hg_sampling_follows_the_phase_function() {
+        // The shared chi-square harness over cos θ in [−1, 1]: the sampled cosine's density is
+        // 2π p(cos θ), p the normalized Henyey-Greenstein phase function.
+        let gs = [0.0, 0.5, -0.5, 0.99, -0.99];
+        let alpha = crate::stats::sidak_alpha(0.01, gs.len());
+        for g in gs {
+            let outcome = crate::stats::chi2_interval(
+                |rng| Some(sample_hg_cos(g, rng.next_1d() as f64)),
+                |mu| 2.0 * std::f64::consts::PI * crate::profile::single::henyey_greenstein(mu, g),
+                -1.0,
+                1.0,
+                200_000,
+                200,
+                7,
+            );
+            assert!(outcome.passes(alpha), "g = {g}: {outcome:?}");
         }
     }
 }

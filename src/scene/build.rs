@@ -72,9 +72,16 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             .iter()
             .any(|(n, model, _)| n == name && *model == crate::profile::ModelKind::RandomWalk);
         let volume = if walked {
-            Some(Box::new(volume_from_desc(m, desc.scale_mm_per_unit).map_err(|e| {
-                Error::input(scene_path, format!("field `materials.{name}`"), e, "give the random walk a homogeneous medium: a Jensen preset or coefficients")
-            })?))
+            Some(Box::new(
+                volume_from_desc(m, desc.scale_mm_per_unit).map_err(|e| {
+                    Error::input(
+                        scene_path,
+                        format!("field `materials.{name}`"),
+                        e,
+                        "give the random walk a medium: a preset, coefficients, or layers",
+                    )
+                })?,
+            ))
         } else {
             None
         };
@@ -172,6 +179,9 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
         geometry
             .triangle_object
             .extend(std::iter::repeat_n(object_id, mesh.indices.len()));
+        geometry
+            .triangle_interface
+            .extend(std::iter::repeat_n(0, mesh.indices.len()));
 
         let light = emitters.get(&material).map(|&(radiance, two_sided)| {
             let tris: Vec<[Vec3; 3]> = geometry.indices[first_triangle..]
@@ -192,6 +202,34 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             )));
             (lights.len() - 1) as u32
         });
+        // A layered walk's interfaces: the mesh moved inwards along its (outward) vertex
+        // normals by each depth, part of the same object. Exact for a sphere; for any smooth
+        // mesh whose curvature radii exceed the depths.
+        if let Some(volume) = &materials[material as usize].volume {
+            for (k, depth_mm) in volume.interface_depths_mm().into_iter().enumerate() {
+                let depth = (depth_mm / desc.scale_mm_per_unit) as f32;
+                let base = geometry.positions.len() as u32;
+                geometry.positions.extend(
+                    mesh.positions
+                        .iter()
+                        .zip(&mesh.normals)
+                        .map(|(p, n)| *p - n.normalize_or_zero() * depth),
+                );
+                geometry.normals.extend_from_slice(&mesh.normals);
+                geometry
+                    .uvs
+                    .extend(std::iter::repeat_n(Vec2::ZERO, mesh.positions.len()));
+                geometry
+                    .indices
+                    .extend(mesh.indices.iter().map(|t| t.map(|i| i + base)));
+                geometry
+                    .triangle_object
+                    .extend(std::iter::repeat_n(object_id, mesh.indices.len()));
+                geometry
+                    .triangle_interface
+                    .extend(std::iter::repeat_n(k as u16 + 1, mesh.indices.len()));
+            }
+        }
         objects.push(Object {
             name,
             material,
@@ -289,6 +327,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             max_depth: desc.integrator.max_depth,
             rr_start_depth: desc.integrator.rr_start_depth,
             russian_roulette: desc.integrator.russian_roulette,
+            light_sampling: desc.integrator.light_sampling,
         },
         scale_mm_per_unit: desc.scale_mm_per_unit,
         geometry,
@@ -487,6 +526,35 @@ fn translucent_ior(m: &MaterialDesc) -> f32 {
     }
 }
 
+/// A translucent material's stack per channel, top first: its `layers` (each layer's `g`, or
+/// the material's), or the three-layer skin preset.
+fn layer_stack(m: &MaterialDesc) -> [Vec<crate::profile::layered::Layer>; 3] {
+    use crate::profile::{Coefficients, layered::Layer};
+    let MaterialDesc::Translucent { g, layers, .. } = m else {
+        return [Vec::new(), Vec::new(), Vec::new()];
+    };
+    if layers.is_empty() {
+        if let crate::profile::Medium::Stack(s) = crate::profile::ProfileSpec::skin().medium {
+            return s;
+        }
+    }
+    let eta = translucent_ior(m) as f64;
+    [0, 1, 2].map(|c| {
+        layers
+            .iter()
+            .map(|l| Layer {
+                coefficients: Coefficients::from_reduced(
+                    l.sigma_a[c] as f64,
+                    l.sigma_s_prime[c] as f64,
+                    l.g.unwrap_or(*g) as f64,
+                    eta,
+                ),
+                thickness_mm: l.thickness_mm.map_or(f64::INFINITY, |t| t as f64),
+            })
+            .collect()
+    })
+}
+
 /// The homogeneous medium a translucent material describes, per channel: a Jensen preset,
 /// coefficients, or the artist's pair inverted through the dipole. None for stacks (layers or
 /// the skin preset).
@@ -556,9 +624,8 @@ pub fn subsurface_from_desc(
     m: &MaterialDesc,
     scale_mm_per_unit: f64,
 ) -> std::result::Result<Option<crate::bssrdf::Subsurface>, String> {
-    use crate::profile::{Coefficients, ProfileSpec};
+    use crate::profile::ProfileSpec;
     let MaterialDesc::Translucent {
-        g,
         model,
         thickness_mm,
         layers,
@@ -569,29 +636,12 @@ pub fn subsurface_from_desc(
         return Ok(None);
     };
     let eta = translucent_ior(m);
-    let e = eta as f64;
     let mut spec = match homogeneous_coefficients(m)? {
         Some(c) => ProfileSpec::homogeneous(c),
-        None if !layers.is_empty() => {
-            let stack = |c: usize| -> Vec<crate::profile::layered::Layer> {
-                layers
-                    .iter()
-                    .map(|l| crate::profile::layered::Layer {
-                        coefficients: Coefficients::from_reduced(
-                            l.sigma_a[c] as f64,
-                            l.sigma_s_prime[c] as f64,
-                            *g as f64,
-                            e,
-                        ),
-                        thickness_mm: l.thickness_mm.map_or(f64::INFINITY, |t| t as f64),
-                    })
-                    .collect()
-            };
-            ProfileSpec {
-                medium: crate::profile::Medium::Stack([stack(0), stack(1), stack(2)]),
-                ..ProfileSpec::skin()
-            }
-        }
+        None if !layers.is_empty() => ProfileSpec {
+            medium: crate::profile::Medium::Stack(layer_stack(m)),
+            ..ProfileSpec::skin()
+        },
         None => ProfileSpec::skin(),
     };
     spec.thickness_mm = thickness_mm.map(|t| t as f64);
@@ -610,18 +660,35 @@ pub fn subsurface_from_desc(
     Ok(Some(ss))
 }
 
-/// The medium a random-walk material simulates: a homogeneous one (layered interiors are
-/// not simulated yet).
+/// The medium a random-walk material simulates: a homogeneous one, or the stack the
+/// material's `layers` (or the skin preset) describe, read exactly as the layered diffusion
+/// model reads them.
 pub fn volume_from_desc(
     m: &MaterialDesc,
     scale_mm_per_unit: f64,
 ) -> std::result::Result<crate::bssrdf::Volume, String> {
-    let coefficients = homogeneous_coefficients(m)?
-        .ok_or("the random walk simulates homogeneous interiors only, so far")?;
+    use crate::bssrdf::VolumeLayer;
+    let layers = match homogeneous_coefficients(m)? {
+        Some(c) => vec![VolumeLayer {
+            sigma_a_per_mm: c.map(|c| c.sigma_a),
+            sigma_s_per_mm: c.map(|c| c.sigma_s),
+            g: c[0].g,
+            thickness_mm: f64::INFINITY,
+        }],
+        None => {
+            let stack = layer_stack(m);
+            (0..stack[0].len())
+                .map(|i| VolumeLayer {
+                    sigma_a_per_mm: [0, 1, 2].map(|c| stack[c][i].coefficients.sigma_a),
+                    sigma_s_per_mm: [0, 1, 2].map(|c| stack[c][i].coefficients.sigma_s),
+                    g: stack[0][i].coefficients.g,
+                    thickness_mm: stack[0][i].thickness_mm,
+                })
+                .collect()
+        }
+    };
     Ok(crate::bssrdf::Volume {
-        sigma_a_per_mm: coefficients.map(|c| c.sigma_a),
-        sigma_s_per_mm: coefficients.map(|c| c.sigma_s),
-        g: coefficients[0].g,
+        layers,
         scale_mm_per_unit,
     })
 }

@@ -62,6 +62,9 @@ pub struct IntegratorDesc {
     pub rr_start_depth: u32,
     #[serde(default = "default_true")]
     pub russian_roulette: bool,
+    /// Next-event estimation (light sampling); off, paths find lights only by scattering.
+    #[serde(default = "default_true")]
+    pub light_sampling: bool,
 }
 
 fn default_max_depth() -> u32 {
@@ -80,6 +83,7 @@ impl Default for IntegratorDesc {
             max_depth: default_max_depth(),
             rr_start_depth: default_rr_start(),
             russian_roulette: true,
+            light_sampling: true,
         }
     }
 }
@@ -210,6 +214,9 @@ pub struct LayerDesc {
     pub sigma_s_prime: [f32; 3],
     #[serde(default)]
     pub thickness_mm: Option<f32>,
+    /// This layer's Henyey-Greenstein mean cosine (the material's `g` if absent).
+    #[serde(default)]
+    pub g: Option<f32>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
@@ -596,11 +603,13 @@ impl MaterialDesc {
                 }
                 alpha("alpha", *a)?;
                 c.finite(&place("g"), *g)?;
-                if !(0.0..1.0).contains(g) {
+                // Backward scattering (g < 0) is valid transport; |g| = 1 is a delta phase
+                // function, for which σs′ = σs(1 − g) no longer defines σs.
+                if !(g.abs() < 1.0) {
                     return Err(c.fail(
                         &place("g"),
-                        format!("{g} is outside [0, 1)"),
-                        "give the Henyey-Greenstein mean cosine in [0, 1)",
+                        format!("{g} is outside (-1, 1)"),
+                        "give the Henyey-Greenstein mean cosine in (-1, 1)",
                     ));
                 }
                 let media = "give exactly one of: preset; sigma_a with sigma_s_prime (mm⁻¹); reflectance with mfp_mm; layers";
@@ -613,11 +622,16 @@ impl MaterialDesc {
                                 media,
                             ));
                         }
-                        if *model != crate::profile::ModelKind::Layered {
+                        if !matches!(
+                            model,
+                            crate::profile::ModelKind::Layered
+                                | crate::profile::ModelKind::RandomWalk
+                        ) {
                             return Err(c.fail(
                                 &place("model"),
-                                "a stack of layers needs the layered model".into(),
-                                "set model = \"layered\"",
+                                "a stack of layers needs the layered model or the random walk"
+                                    .into(),
+                                "set model = \"layered\" or \"random-walk\"",
                             ));
                         }
                         for (i, l) in layers.iter().enumerate() {
@@ -632,6 +646,15 @@ impl MaterialDesc {
                                 l.sigma_s_prime,
                                 "scattering cannot be negative",
                             )?;
+                            if let Some(lg) = l.g {
+                                if !(lg.abs() < 1.0) {
+                                    return Err(c.fail(
+                                        &place(&lp("g")),
+                                        format!("{lg} is outside (-1, 1)"),
+                                        "give the Henyey-Greenstein mean cosine in (-1, 1)",
+                                    ));
+                                }
+                            }
                             match l.thickness_mm {
                                 Some(t) if !(t.is_finite() && t > 0.0) => {
                                     return Err(c.fail(

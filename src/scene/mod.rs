@@ -38,6 +38,7 @@ pub struct IntegratorSettings {
     pub max_depth: u32,
     pub rr_start_depth: u32,
     pub russian_roulette: bool,
+    pub light_sampling: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -64,6 +65,8 @@ pub struct Geometry {
     pub uvs: Vec<Vec2>,
     pub indices: Vec<[u32; 3]>,
     pub triangle_object: Vec<u32>,
+    /// 0 for a surface; k for the interface above layer k of a layered random-walk interior.
+    pub triangle_interface: Vec<u16>,
     /// Everything shading reads about a triangle, in one place: a hit then costs two cache
     /// lines instead of ten scattered loads through the index buffer.
     pub shading: Vec<TriangleShading>,
@@ -157,6 +160,11 @@ pub struct Scene {
 impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         self.accel.intersect(ray)
+    }
+
+    /// The closest hit on any triangle but `skip` (see `Accel::intersect_skipping`).
+    pub fn intersect_skipping(&self, ray: &Ray, skip: u32) -> Option<Hit> {
+        self.accel.intersect_skipping(ray, skip)
     }
 
     pub fn occluded(&self, ray: &Ray) -> bool {

@@ -1,0 +1,121 @@
+//! `lucent accuracy SCENE` end to end on a tiny scene: the numbers come from real renders,
+//! and the reference method's error falls as its budget grows.
+
+mod common;
+use common::write;
+
+#[test]
+fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(
+        dir.path(),
+        "tiny.toml",
+        r#"
+scale_mm_per_unit = 1.0
+[camera]
+position = [0.0, 0.0, 30.0]
+target = [0.0, 0.0, 0.0]
+fov_deg = 25.0
+[film]
+width = 32
+height = 24
+spp = 16
+[materials.m]
+type = "translucent"
+ior = 1.3
+sigma_a = [0.05, 0.1, 0.2]
+sigma_s_prime = [1.0, 1.0, 1.0]
+[[objects]]
+shape = "sphere"
+material = "m"
+scale = 5.0
+[[lights]]
+type = "environment"
+radiance = [1.0, 1.0, 1.0]
+"#,
+    );
+    let out_dir = dir.path().join("report");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
+        .arg("accuracy")
+        .arg(&scene)
+        .args([
+            "--reference-spp",
+            "256",
+            "--budgets",
+            "1,4,16",
+            "--model",
+            "dipole",
+            "--model",
+            "random-walk",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("| dipole | 1 |"), "{stdout}");
+    assert!(
+        stdout.lines().last().unwrap().contains("Mrays/s"),
+        "{stdout}"
+    );
+    let svg = std::fs::read_to_string(out_dir.join("accuracy.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("random-walk"));
+    assert!(
+        std::fs::read_to_string(out_dir.join("accuracy.md"))
+            .unwrap()
+            .contains("Bias floors")
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("accuracy.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["reference_spp"], 256);
+    let object_pixels = report["object_pixels"].as_u64().unwrap();
+    assert!(
+        object_pixels > 50 && object_pixels < 32 * 24,
+        "{object_pixels}"
+    );
+    let curves = report["curves"].as_array().unwrap();
+    let names: Vec<&str> = curves
+        .iter()
+        .map(|c| c["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["dipole", "dipole + single", "random-walk"]);
+    for c in curves {
+        let points = c["points"].as_array().unwrap();
+        assert_eq!(points.len(), 3);
+        for p in points {
+            // Real renders: the film's samples, rays beyond one per sample, time spent.
+            let spp = p["spp"].as_u64().unwrap();
+            assert_eq!(p["samples"].as_u64().unwrap(), 32 * 24 * spp);
+            assert!(p["rays"].as_u64().unwrap() > 32 * 24 * spp);
+            assert!(p["seconds"].as_f64().unwrap() > 0.0);
+            let (e, b, n) = (
+                p["error"].as_f64().unwrap(),
+                p["bias"].as_f64().unwrap(),
+                p["noise"].as_f64().unwrap(),
+            );
+            assert!(e.is_finite() && e > 0.0 && b >= 0.0 && n > 0.0, "{p}");
+            // error² = bias² + noise² + the reference's noise², so neither part exceeds it.
+            assert!(b <= e && n <= 1.5 * e, "{p}");
+        }
+        let errors: Vec<f64> = points
+            .iter()
+            .map(|p| p["error"].as_f64().unwrap())
+            .collect();
+        if c["method"] == "random-walk" {
+            // Each budget has four times the samples: the unbiased walk's error must fall at
+            // every step (by about half; a fall of any size is demanded).
+            assert!(
+                errors.windows(2).all(|w| w[1] < w[0]),
+                "the reference's error does not fall: {errors:?}"
+            );
+        } else {
+            assert!(errors[2] < errors[0], "{}: {errors:?}", c["method"]);
+        }
+    }
+}
