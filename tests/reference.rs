@@ -1,5 +1,7 @@
 //! The random-walk reference against exact radiative transfer, and the dipole against it.
 
+mod common;
+
 use lucent::reference::chandrasekhar::plane_albedo;
 use lucent::reference::random_walk::{SlabMedium, simulate};
 
@@ -289,11 +291,7 @@ radiance = [1.0, 1.0, 1.0]
     assert!(out.stats.trace.walk_steps > 0 && out.stats.trace.probe_rays == 0);
     // All 64 pixels see the same thing: their spread estimates the noise of their mean.
     for c in 0..3 {
-        let values: Vec<f64> = out.image.pixels.iter().map(|p| p[c] as f64).collect();
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        let var =
-            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64;
-        let err = (var / values.len() as f64).sqrt();
+        let (mean, err) = common::uniform_image_mean(&out.image, c);
         let exact = plane_albedo(omega[c], 1.0);
         assert!(
             (mean - exact).abs() < 4.0 * err + 1e-3,
@@ -449,11 +447,7 @@ radiance = [1.0, 1.0, 1.0]
         let tally = simulate_stack(&stack, eta, eta, 100_000, 31 + c as u64, 0.1, 10);
         let (r, r_err) = tally.reflectance();
         let expected = r + tally.specular;
-        let values: Vec<f64> = out.image.pixels.iter().map(|p| p[c] as f64).collect();
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        let var =
-            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64;
-        let err = (var / values.len() as f64).sqrt();
+        let (mean, err) = common::uniform_image_mean(&out.image, c);
         assert!(
             (mean - expected).abs() < 4.0 * (err * err + r_err * r_err).sqrt() + 1e-3,
             "channel {c}: rendered {mean} ± {err}, planar stack {expected} ± {r_err}"

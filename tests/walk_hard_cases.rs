@@ -189,11 +189,7 @@ radiance = [1.0, 1.0, 1.0]
     let steps_per_path = out.stats.trace.walk_steps as f64 / (64.0 * 1024.0);
     assert!(steps_per_path > 10.0, "{steps_per_path} steps per path");
     for c in 0..3 {
-        let values: Vec<f64> = out.image.pixels.iter().map(|p| p[c] as f64).collect();
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        let var =
-            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64;
-        let err = (var / values.len() as f64).sqrt();
+        let (mean, err) = common::uniform_image_mean(&out.image, c);
         // The 8×8 pixels see the sphere within 0.25° of its axis: μ > 0.9999, where H(μ)
         // differs from H(1) by far less than the noise.
         let exact = lucent::reference::chandrasekhar::plane_albedo(omega[c], 1.0);

@@ -94,3 +94,13 @@ pub fn assert_matches(
         pixels.len()
     );
 }
+
+/// The mean of channel `c` over all pixels of an image whose pixels all see the same thing,
+/// and the standard error of that mean (from the pixels' spread).
+pub fn uniform_image_mean(image: &Image, c: usize) -> (f64, f64) {
+    let values: Vec<f64> = image.pixels.iter().map(|p| p[c] as f64).collect();
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
