@@ -108,6 +108,10 @@ enum Command {
         /// Scene mode: the budgets, in samples per pixel.
         #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8, 16])]
         budgets: Vec<u32>,
+        /// Scene mode: budgets in seconds of wall time per render instead; each method's
+        /// sample counts then come from a pilot render.
+        #[arg(long, value_delimiter = ',', conflicts_with = "budgets")]
+        seconds: Option<Vec<f64>>,
         /// Scene mode: where accuracy.md, accuracy.json and accuracy.svg go.
         #[arg(long, default_value = "accuracy")]
         out: PathBuf,
@@ -610,11 +614,25 @@ fn run_accuracy_scene(
     reference_spp: u32,
     budgets: &[u32],
     models: &[lucent::profile::ModelKind],
+    seconds: Option<&[f64]>,
     out_dir: &Path,
     threads: Option<usize>,
 ) -> Result<()> {
-    use lucent::reference::scene_accuracy::{self, AccuracyOptions, Method};
+    use lucent::reference::scene_accuracy::{self, AccuracyOptions, Budgets, Method};
     let cli = Path::new("command line");
+    if let Some(s) = seconds {
+        if s.is_empty()
+            || s.iter().any(|t| !(*t > 0.0 && t.is_finite()))
+            || s.windows(2).any(|w| w[0] >= w[1])
+        {
+            return Err(Error::input(
+                cli,
+                "--seconds",
+                format!("{s:?} is not an increasing list of positive times"),
+                "give e.g. --seconds 0.1,0.3,1,3",
+            ));
+        }
+    }
     if budgets.is_empty() || budgets.contains(&0) || budgets.windows(2).any(|w| w[0] >= w[1]) {
         return Err(Error::input(
             cli,
@@ -623,7 +641,7 @@ fn run_accuracy_scene(
             "give e.g. --budgets 1,2,4,8,16",
         ));
     }
-    if reference_spp < 2 * budgets[budgets.len() - 1] {
+    if seconds.is_none() && reference_spp < 2 * budgets[budgets.len() - 1] {
         return Err(Error::input(
             cli,
             "--reference-spp",
@@ -645,11 +663,15 @@ fn run_accuracy_scene(
         .map_err(|e| Error::io(out_dir, "could not create the output folder", e))?;
     let options = AccuracyOptions {
         reference_spp,
-        budgets_spp: budgets.to_vec(),
+        budgets: match seconds {
+            Some(s) => Budgets::Seconds(s.to_vec()),
+            None => Budgets::Spp(budgets.to_vec()),
+        },
         methods,
         seed: 7,
     };
-    let renders = 2 + 2 * budgets.len() * options.methods.len();
+    // The reference's two halves, then two renders per method and budget.
+    let renders = 2 + 2 * options.budgets.len() * options.methods.len();
     let progress = if std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(renders as u64);
         bar.set_style(
@@ -791,11 +813,20 @@ fn main() -> ExitCode {
             scene: Some(scene),
             reference_spp,
             budgets,
+            seconds,
             out,
             threads,
             models,
             ..
-        } => run_accuracy_scene(&scene, reference_spp, &budgets, &models, &out, threads),
+        } => run_accuracy_scene(
+            &scene,
+            reference_spp,
+            &budgets,
+            &models,
+            seconds.as_deref(),
+            &out,
+            threads,
+        ),
         Command::Accuracy {
             profile,
             models,

@@ -4,13 +4,8 @@
 mod common;
 use common::write;
 
-#[test]
-fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write(
-        dir.path(),
-        "tiny.toml",
-        r#"
+/// A marble-like sphere under a uniform sky, 32×24 pixels.
+const TINY: &str = r#"
 scale_mm_per_unit = 1.0
 [camera]
 position = [0.0, 0.0, 30.0]
@@ -32,8 +27,12 @@ scale = 5.0
 [[lights]]
 type = "environment"
 radiance = [1.0, 1.0, 1.0]
-"#,
-    );
+"#;
+
+#[test]
+fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "tiny.toml", TINY);
     let out_dir = dir.path().join("report");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
         .arg("accuracy")
@@ -118,4 +117,44 @@ radiance = [1.0, 1.0, 1.0]
             assert!(errors[2] < errors[0], "{}: {errors:?}", c["method"]);
         }
     }
+}
+
+#[test]
+fn time_budgets_give_each_method_its_own_sample_counts() {
+    // With budgets in seconds, a pilot render sets each method's samples: a longer budget gets
+    // more samples, and a dipole gets more per second than the walk.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "tiny.toml", TINY);
+    let out_dir = dir.path().join("report");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
+        .arg("accuracy")
+        .arg(&scene)
+        .args(["--reference-spp", "64", "--seconds", "0.02,0.08"])
+        .args(["--model", "dipole", "--model", "random-walk", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("accuracy.json")).unwrap())
+            .unwrap();
+    let spp = |method: &str, i: usize| {
+        let c = report["curves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["method"] == method)
+            .unwrap();
+        assert_eq!(
+            c["points"][i]["budget_seconds"].as_f64().unwrap(),
+            [0.02, 0.08][i]
+        );
+        c["points"][i]["spp"].as_u64().unwrap()
+    };
+    assert!(spp("dipole", 1) > spp("dipole", 0));
+    assert!(spp("dipole", 1) > spp("random-walk", 1));
 }

@@ -66,17 +66,40 @@ impl Method {
     }
 }
 
+/// What each budget is: the same sample counts for every method, or wall times, which a
+/// pilot render per method turns into its own sample counts (so a cheap model gets many more
+/// samples than the walk in the same time, and can show where it stops improving).
+#[derive(Clone, Debug)]
+pub enum Budgets {
+    Spp(Vec<u32>),
+    Seconds(Vec<f64>),
+}
+
+impl Budgets {
+    pub fn len(&self) -> usize {
+        match self {
+            Budgets::Spp(v) => v.len(),
+            Budgets::Seconds(v) => v.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct AccuracyOptions {
     pub reference_spp: u32,
-    /// Samples per pixel of each budget, increasing.
-    pub budgets_spp: Vec<u32>,
+    /// Increasing budgets.
+    pub budgets: Budgets,
     pub methods: Vec<Method>,
     pub seed: u64,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BudgetPoint {
+    /// The wall-time budget this point was rendered for, if budgets are times.
+    pub budget_seconds: Option<f64>,
     pub spp: u32,
     /// Wall time of one render at this budget (the mean of the two).
     pub seconds: f64,
@@ -263,12 +286,31 @@ pub fn measure(
             Ok(s) => s,
             Err(e) => {
                 skipped.push((method.name(), e.to_string()));
-                progress.inc(2 * options.budgets_spp.len() as u64);
+                progress.inc(2 * options.budgets.len() as u64);
                 continue;
             }
         };
+        let budgets: Vec<(Option<f64>, u32)> = match &options.budgets {
+            Budgets::Spp(v) => v.iter().map(|&s| (None, s)).collect(),
+            Budgets::Seconds(v) => {
+                // A pilot render gives this method's time per sample per pixel.
+                let pilot_spp = 2;
+                let pilot = render(
+                    &scene,
+                    RenderOptions {
+                        spp: pilot_spp,
+                        seed: options.seed ^ 0x9170,
+                    },
+                    &ProgressBar::hidden(),
+                );
+                let per_spp = (pilot.stats.wall_time.as_secs_f64() / pilot_spp as f64).max(1e-6);
+                v.iter()
+                    .map(|&t| (Some(t), ((t / per_spp).round() as u32).max(1)))
+                    .collect()
+            }
+        };
         let mut points = Vec::new();
-        for (i, &spp) in options.budgets_spp.iter().enumerate() {
+        for (i, &(budget_seconds, spp)) in budgets.iter().enumerate() {
             let seed = |k: u64| options.seed.wrapping_add(1000 * (i as u64 + 1) + k);
             let a = render(
                 &scene,
@@ -286,6 +328,7 @@ pub fn measure(
             let noise_sq = masked_sum(&mask, &a.image, &b.image, |x, y| (x - y).powi(2)) / 2.0;
             let bias_sq = (total_sq - noise_sq - reference_noise_sq).max(0.0);
             points.push(BudgetPoint {
+                budget_seconds,
                 spp,
                 seconds: 0.5 * (a.stats.wall_time + b.stats.wall_time).as_secs_f64(),
                 samples: a.stats.samples,
