@@ -29,25 +29,17 @@ type = "environment"
 radiance = [1.0, 1.0, 1.0]
 "#;
 
-#[test]
-fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
+/// Runs `lucent accuracy` on the tiny scene with `args`; returns its stdout, the report
+/// folder and the parsed JSON report (the temporary folder lives as long as the first).
+fn run_accuracy(args: &[&str]) -> (tempfile::TempDir, String, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
     let scene = write(dir.path(), "tiny.toml", TINY);
     let out_dir = dir.path().join("report");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
         .arg("accuracy")
         .arg(&scene)
-        .args([
-            "--reference-spp",
-            "256",
-            "--budgets",
-            "1,4,16",
-            "--model",
-            "dipole",
-            "--model",
-            "random-walk",
-            "--out",
-        ])
+        .args(args)
+        .arg("--out")
         .arg(&out_dir)
         .output()
         .unwrap();
@@ -56,7 +48,29 @@ fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let report =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("accuracy.json")).unwrap())
+            .unwrap();
+    (
+        dir,
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        report,
+    )
+}
+
+#[test]
+fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
+    let (dir, stdout, report) = run_accuracy(&[
+        "--reference-spp",
+        "256",
+        "--budgets",
+        "1,4,16",
+        "--model",
+        "dipole",
+        "--model",
+        "random-walk",
+    ]);
+    let out_dir = dir.path().join("report");
     assert!(stdout.contains("| dipole | 1 |"), "{stdout}");
     assert!(
         stdout.lines().last().unwrap().contains("Mrays/s"),
@@ -69,9 +83,6 @@ fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
             .unwrap()
             .contains("Bias floors")
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("accuracy.json")).unwrap())
-            .unwrap();
     assert_eq!(report["reference_spp"], 256);
     let object_pixels = report["object_pixels"].as_u64().unwrap();
     assert!(
@@ -123,25 +134,16 @@ fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
 fn time_budgets_give_each_method_its_own_sample_counts() {
     // With budgets in seconds, a pilot render sets each method's samples: a longer budget gets
     // more samples, and a dipole gets more per second than the walk.
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write(dir.path(), "tiny.toml", TINY);
-    let out_dir = dir.path().join("report");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .arg("accuracy")
-        .arg(&scene)
-        .args(["--reference-spp", "64", "--seconds", "0.02,0.08"])
-        .args(["--model", "dipole", "--model", "random-walk", "--out"])
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("accuracy.json")).unwrap())
-            .unwrap();
+    let (_dir, _, report) = run_accuracy(&[
+        "--reference-spp",
+        "64",
+        "--seconds",
+        "0.02,0.08",
+        "--model",
+        "dipole",
+        "--model",
+        "random-walk",
+    ]);
     let spp = |method: &str, i: usize| {
         let c = report["curves"]
             .as_array()

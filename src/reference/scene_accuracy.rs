@@ -244,24 +244,18 @@ pub fn measure(
     }
     // The reference: two independent halves, averaged.
     let half = (options.reference_spp / 2).max(1);
-    let r1 = render(
-        &reference_scene,
-        RenderOptions {
-            spp: half,
-            seed: options.seed ^ 0x5eed_0001,
-        },
-        &ProgressBar::hidden(),
-    );
-    progress.inc(1);
-    let r2 = render(
-        &reference_scene,
-        RenderOptions {
-            spp: half,
-            seed: options.seed ^ 0x5eed_0002,
-        },
-        &ProgressBar::hidden(),
-    );
-    progress.inc(1);
+    let [r1, r2] = [1u64, 2].map(|k| {
+        let out = render(
+            &reference_scene,
+            RenderOptions {
+                spp: half,
+                seed: options.seed ^ (0x5eed_0000 + k),
+            },
+            &ProgressBar::hidden(),
+        );
+        progress.inc(1);
+        out
+    });
     let mut reference = r1.image.clone();
     for (p, q) in reference.pixels.iter_mut().zip(&r2.image.pixels) {
         *p = (*p + *q) * 0.5;
