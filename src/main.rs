@@ -281,6 +281,9 @@ fn run_render(
     let scene = load_scene(scene_path)?;
     let load_time = load_start.elapsed();
     out!("{}", scene.plan.summary());
+    for w in &scene.stats.warnings {
+        eprintln!("lucent: warning: {w}");
+    }
     let mut options = RenderOptions::from_scene(&scene);
     options.spp = spp.unwrap_or(options.spp);
     options.seed = seed.unwrap_or(options.seed);

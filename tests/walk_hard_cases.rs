@@ -286,3 +286,23 @@ scale = 10.0
         );
     }
 }
+
+#[test]
+fn a_walk_whose_free_paths_f32_cannot_hold_is_warned_about() {
+    // σt = 1e4 mm⁻¹: a 6 mm sphere (ulps of 5e-7 mm against free paths of 1e-4 mm) is fine, as
+    // the half-space test shows; a 400 mm block (ulps of 1.5e-5 mm) lost 18% of its
+    // reflectance when measured, and must say so before it renders.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |shape: &str, scale: f32| {
+        scene_from(
+            dir.path(),
+            &format!(
+                "scale_mm_per_unit = 1.0\n[camera]\nposition = [0.0, 0.0, 1000.0]\ntarget = [0.0, 0.0, 0.0]\nfov_deg = 10.0\n[film]\nwidth = 4\nheight = 4\nspp = 1\n[materials.m]\ntype = \"translucent\"\nmodel = \"random-walk\"\nsigma_a = [100.0, 100.0, 100.0]\nsigma_s_prime = [9900.0, 9900.0, 9900.0]\n[[objects]]\nshape = \"{shape}\"\nmaterial = \"m\"\nscale = {scale}\n"
+            ),
+        )
+    };
+    assert!(scene("sphere", 6.0).stats.warnings.is_empty());
+    let warned = scene("box", 400.0).stats.warnings;
+    assert_eq!(warned.len(), 1, "{warned:?}");
+    assert!(warned[0].contains("material `m`") && warned[0].contains("ulps"));
+}

@@ -237,6 +237,30 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
         });
     }
     stats.triangles = geometry.indices.len();
+    // A random walk steps by free paths; where those are only a few ulps of the coordinates,
+    // f32 positions round whole steps away. Measured at σt = 1e4 mm⁻¹: free paths of 140 ulps
+    // (coordinates of 6 mm) reflect the exact half-space albedo, of 4 ulps (200 mm) 18% less.
+    let extent = geometry
+        .positions
+        .iter()
+        .fold(0.0f32, |m, p| m.max(p.abs().max_element())) as f64;
+    for m in &materials {
+        if let Some(volume) = &m.volume {
+            let densest = volume
+                .layers
+                .iter()
+                .flat_map(|l| l.sigma_t_per_mm())
+                .fold(0.0f64, f64::max);
+            let mfp_units = 1.0 / densest / desc.scale_mm_per_unit;
+            let ulp = extent * f32::EPSILON as f64;
+            if mfp_units < 30.0 * ulp {
+                stats.warnings.push(format!(
+                    "material `{}`: its mean free path ({:.2e} scene units) is under 30 ulps of the scene's coordinates (up to {extent:.3}); the random walk will lose accuracy: move the object near the origin, or make the scene smaller",
+                    m.name, mfp_units
+                ));
+            }
+        }
+    }
     geometry.pack_shading();
 
     let mut environment = None;

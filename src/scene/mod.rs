@@ -51,10 +51,12 @@ pub struct FilmSettings {
 }
 
 /// Facts about the loaded scene that the render summary reports.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct LoadStats {
     pub triangles: usize,
     pub degenerate_triangles_skipped: usize,
+    /// What the scene asks that f32 geometry cannot do faithfully (printed before a render).
+    pub warnings: Vec<String>,
 }
 
 /// All triangles of the scene, in world space.
