@@ -290,15 +290,7 @@ radiance = [1.0, 1.0, 1.0]
     );
     assert!(out.stats.trace.walk_steps > 0 && out.stats.trace.probe_rays == 0);
     // All 64 pixels see the same thing: their spread estimates the noise of their mean.
-    for c in 0..3 {
-        let (mean, err) = common::uniform_image_mean(&out.image, c);
-        let exact = plane_albedo(omega[c], 1.0);
-        assert!(
-            (mean - exact).abs() < 4.0 * err + 1e-3,
-            "ω = {}: rendered {mean} ± {err}, exact {exact}",
-            omega[c]
-        );
-    }
+    common::assert_half_space_albedo(&out.image, omega);
 }
 
 #[test]

@@ -6,9 +6,8 @@ mod common;
 use common::{render_with, scene_from};
 use lucent::geometry::Mesh;
 
-fn furnace(object: &str, material: &str) -> String {
-    format!(
-        r#"
+/// A 16×16 film looking head-on at the origin from 40 mm, up to the `[integrator]` table.
+const HEAD_ON: &str = "
 scale_mm_per_unit = 1.0
 [camera]
 position = [0.0, 0.0, 40.0]
@@ -19,7 +18,11 @@ width = 16
 height = 16
 spp = 1
 [integrator]
-max_depth = 1000
+";
+
+fn furnace(object: &str, material: &str) -> String {
+    format!(
+        r#"{HEAD_ON}max_depth = 1000
 [materials.m]
 type = "translucent"
 model = "random-walk"
@@ -188,17 +191,9 @@ radiance = [1.0, 1.0, 1.0]
     );
     let steps_per_path = out.stats.trace.walk_steps as f64 / (64.0 * 1024.0);
     assert!(steps_per_path > 10.0, "{steps_per_path} steps per path");
-    for c in 0..3 {
-        let (mean, err) = common::uniform_image_mean(&out.image, c);
-        // The 8×8 pixels see the sphere within 0.25° of its axis: μ > 0.9999, where H(μ)
-        // differs from H(1) by far less than the noise.
-        let exact = lucent::reference::chandrasekhar::plane_albedo(omega[c], 1.0);
-        assert!(
-            (mean - exact).abs() < 4.0 * err + 1e-3,
-            "ω = {}: rendered {mean} ± {err}, exact {exact}",
-            omega[c]
-        );
-    }
+    // The 8×8 pixels see the sphere within 0.25° of its axis: μ > 0.9999, where H(μ)
+    // differs from H(1) by far less than the noise.
+    common::assert_half_space_albedo(&out.image, omega);
 }
 
 #[test]
@@ -210,18 +205,7 @@ fn light_sampling_through_a_rough_boundary_changes_noise_not_the_image() {
     // both techniques matter; a sphere of absorbing, forward-scattering medium.
     let scene_text = |light_sampling: bool| {
         format!(
-            r#"
-scale_mm_per_unit = 1.0
-[camera]
-position = [0.0, 0.0, 40.0]
-target = [0.0, 0.0, 0.0]
-fov_deg = 20.0
-[film]
-width = 16
-height = 16
-spp = 1
-[integrator]
-light_sampling = {light_sampling}
+            r#"{HEAD_ON}light_sampling = {light_sampling}
 [materials.m]
 type = "translucent"
 model = "random-walk"

@@ -104,3 +104,19 @@ pub fn uniform_image_mean(image: &Image, c: usize) -> (f64, f64) {
     let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
     (mean, (var / n).sqrt())
 }
+
+/// Every pixel of `image` sees a half-space of albedos `omega` (one per channel) head-on under
+/// a unit sky: by reciprocity each channel's radiance is the plane albedo 1 − H(1)√(1 − ω)
+/// (Chandrasekhar 1960), which the pixels' mean must match within 4 standard errors (plus
+/// 1e-3 for what the geometry leaves of a true half-space).
+pub fn assert_half_space_albedo(image: &Image, omega: [f64; 3]) {
+    for c in 0..3 {
+        let (mean, err) = uniform_image_mean(image, c);
+        let exact = lucent::reference::chandrasekhar::plane_albedo(omega[c], 1.0);
+        assert!(
+            (mean - exact).abs() < 4.0 * err + 1e-3,
+            "ω = {}: rendered {mean} ± {err}, exact {exact}",
+            omega[c]
+        );
+    }
+}
