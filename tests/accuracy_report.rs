@@ -132,13 +132,12 @@ fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
 
 #[test]
 fn time_budgets_give_each_method_its_own_sample_counts() {
-    // With budgets in seconds, a pilot render sets each method's samples: a longer budget gets
-    // more samples, and a dipole gets more per second than the walk.
+    // With budgets in seconds, a pilot render sets each method's samples per second.
     let (_dir, _, report) = run_accuracy(&[
         "--reference-spp",
         "64",
         "--seconds",
-        "0.02,0.08",
+        "0.05,0.2",
         "--model",
         "dipole",
         "--model",
@@ -153,10 +152,18 @@ fn time_budgets_give_each_method_its_own_sample_counts() {
             .unwrap();
         assert_eq!(
             c["points"][i]["budget_seconds"].as_f64().unwrap(),
-            [0.02, 0.08][i]
+            [0.05, 0.2][i]
         );
         c["points"][i]["spp"].as_u64().unwrap()
     };
-    assert!(spp("dipole", 1) > spp("dipole", 0));
-    assert!(spp("dipole", 1) > spp("random-walk", 1));
+    // One pilot per method fixes its time per sample, so four times the budget is four
+    // times the samples, up to rounding each count to a whole number. (Which method gets
+    // more samples depends on the machine's load while the tests run, so it is not tested.)
+    for method in ["dipole", "random-walk"] {
+        let (a, b) = (spp(method, 0) as f64, spp(method, 1) as f64);
+        assert!(
+            b > a && (b - 4.0 * a).abs() <= 2.5,
+            "{method}: {a} then {b} spp"
+        );
+    }
 }
