@@ -35,27 +35,14 @@ fn run_accuracy(args: &[&str]) -> (tempfile::TempDir, String, serde_json::Value)
     let dir = tempfile::tempdir().unwrap();
     let scene = write(dir.path(), "tiny.toml", TINY);
     let out_dir = dir.path().join("report");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .arg("accuracy")
-        .arg(&scene)
-        .args(args)
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (scene_arg, out_arg) = (scene.to_str().unwrap(), out_dir.to_str().unwrap());
+    let all: Vec<&str> = [&["accuracy", scene_arg][..], args, &["--out", out_arg]].concat();
+    let (code, stdout, stderr) = common::lucent(&all);
+    assert_eq!(code, 0, "{stderr}");
     let report =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("accuracy.json")).unwrap())
             .unwrap();
-    (
-        dir,
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        report,
-    )
+    (dir, stdout, report)
 }
 
 #[test]

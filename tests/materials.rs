@@ -157,29 +157,20 @@ fn bad_model_parameters_name_the_field() {
 
 #[test]
 fn bsdf_eval_prints_json_that_matches_the_library() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args([
-            "bsdf",
-            "eval",
-            "--model",
-            "ggx",
-            "--wo",
-            "30,0",
-            "--wi",
-            "30,180",
-            "--samples",
-            "1000",
-            "alpha=0.3",
-            "ior=1.5",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = common::lucent_json(&[
+        "bsdf",
+        "eval",
+        "--model",
+        "ggx",
+        "--wo",
+        "30,0",
+        "--wi",
+        "30,180",
+        "--samples",
+        "1000",
+        "alpha=0.3",
+        "ior=1.5",
+    ]);
     // Hand-computed: h = n, D = 1/(πα²), height-correlated G = 1/(1 + 2Λ) with
     // Λ = (√(1 + α² tan² 30°) − 1)/2, F = exact Fresnel at 30° for η = 1.5: f = D·G·F/(4 cos² 30°).
     let alpha = 0.3f64;

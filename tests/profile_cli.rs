@@ -1,19 +1,8 @@
 //! `lucent profile` end to end: numbers match the library, outputs are well-formed, and bad
 //! materials get a clear error.
 
-use std::process::Command;
-
-fn lucent(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::lucent;
 
 #[test]
 fn json_totals_match_the_library_and_the_published_table() {

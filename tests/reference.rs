@@ -283,11 +283,7 @@ radiance = [1.0, 1.0, 1.0]
     std::fs::write(dir.path().join("s.toml"), text).unwrap();
     let scene = lucent::scene::load_scene(&dir.path().join("s.toml")).unwrap();
     assert!(scene.materials[0].volume.is_some() && scene.materials[0].subsurface.is_none());
-    let out = lucent::render::render(
-        &scene,
-        lucent::render::RenderOptions { spp: 4096, seed: 1 },
-        &indicatif::ProgressBar::hidden(),
-    );
+    let out = common::render_stats(&scene, 4096, 1);
     assert!(out.stats.trace.walk_steps > 0 && out.stats.trace.probe_rays == 0);
     // All 64 pixels see the same thing: their spread estimates the noise of their mean.
     common::assert_half_space_albedo(&out.image, omega);
@@ -298,25 +294,16 @@ fn profile_accuracy_report_comes_from_real_walks() {
     // End to end through the CLI: numbers are the library's models against fresh walks; the
     // walk's Rd has the planar walk's value for the same medium, and the dipole is within the
     // few percent diffusion theory leaves at marble's albedo (0.999).
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args([
-            "accuracy",
-            "--profile",
-            "marble",
-            "--walks",
-            "20000",
-            "--model",
-            "dipole",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = common::lucent_json(&[
+        "accuracy",
+        "--profile",
+        "marble",
+        "--walks",
+        "20000",
+        "--model",
+        "dipole",
+        "--json",
+    ]);
     let spec = lucent::profile::ProfileSpec::homogeneous(
         lucent::profile::presets::jensen_2001()["marble"].coefficients(),
     );
@@ -343,13 +330,8 @@ fn profile_accuracy_report_comes_from_real_walks() {
         );
         assert!(walk > 0.7 && walk < 0.9);
     }
-    let skin = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(["accuracy", "--profile", "skin-3layer"])
-        .output()
-        .unwrap();
-    assert!(
-        !skin.status.success() && String::from_utf8_lossy(&skin.stderr).contains("homogeneous")
-    );
+    let (code, _, err) = common::lucent(&["accuracy", "--profile", "skin-3layer"]);
+    assert!(code != 0 && err.contains("homogeneous"), "{err}");
 }
 
 #[test]
@@ -418,11 +400,7 @@ radiance = [1.0, 1.0, 1.0]
     let scene = lucent::scene::load_scene(&dir.path().join("s.toml")).unwrap();
     let volume = scene.materials[0].volume.as_ref().unwrap();
     assert_eq!(volume.layers.len(), 3);
-    let out = lucent::render::render(
-        &scene,
-        lucent::render::RenderOptions { spp: 512, seed: 5 },
-        &indicatif::ProgressBar::hidden(),
-    );
+    let out = common::render_stats(&scene, 512, 5);
     // At coordinates of 500 (ulps of 3e-5 mm) a few walks out of 32768 round out of the
     // mesh and are ended; allow 0.1%, a tenth of the tolerance below.
     assert!(out.stats.trace.walks_escaped * 1000 < 64 * 512);
@@ -440,6 +418,9 @@ radiance = [1.0, 1.0, 1.0]
         let (r, r_err) = tally.reflectance();
         let expected = r + tally.specular;
         let (mean, err) = common::uniform_image_mean(&out.image, c);
+        // 4 standard errors of the difference, plus 1e-3 (a tenth of a percent of a
+        // reflectance near 0.4 to 0.6) for the 0.1% of walks that rounding lets escape at
+        // these coordinates and for the facets' 0.03 rad kinks within a diffusion length.
         assert!(
             (mean - expected).abs() < 4.0 * (err * err + r_err * r_err).sqrt() + 1e-3,
             "channel {c}: rendered {mean} ± {err}, planar stack {expected} ± {r_err}"

@@ -2,11 +2,8 @@
 
 mod common;
 
-use common::{assert_matches, scene_from, write};
+use common::{assert_matches, render_stats, scene_from, write};
 use glam::{Vec2, Vec3};
-use indicatif::ProgressBar;
-use lucent::render::{RenderOptions, render};
-use lucent::scene::Scene;
 
 const SIGMA_A: [f64; 3] = [0.002, 0.01, 0.04];
 const SIGMA_S_PRIME: [f64; 3] = [2.0, 2.5, 3.0];
@@ -81,14 +78,6 @@ fn semi_infinite_slab_under_uniform_light_returns_rd_times_boundary_transmission
     assert_matches(&scene, 256, &pixels, 0.02, "translucent slab");
 }
 
-fn render_stats(scene: &Scene, spp: u32) -> lucent::render::RenderOutput {
-    render(
-        scene,
-        RenderOptions { spp, seed: 3 },
-        &ProgressBar::hidden(),
-    )
-}
-
 #[test]
 fn surface_only_scene_builds_and_traces_no_subsurface_machinery() {
     let scene = lucent::scene::load_scene(std::path::Path::new(concat!(
@@ -99,7 +88,7 @@ fn surface_only_scene_builds_and_traces_no_subsurface_machinery() {
     assert!(!scene.plan.needs_subsurface());
     assert_eq!(scene.plan.summary(), "plan: surface lighting only");
     assert!(scene.materials.iter().all(|m| m.subsurface.is_none()));
-    let out = render_stats(&scene, 1);
+    let out = render_stats(&scene, 1, 3);
     assert_eq!(out.stats.trace.probe_rays, 0);
 }
 
@@ -118,7 +107,7 @@ fn unused_translucent_materials_are_not_built_and_used_ones_probe() {
             .subsurface
             .is_none()
     );
-    let out = render_stats(&scene, 2);
+    let out = render_stats(&scene, 2, 3);
     assert!(out.stats.trace.probe_rays > 0 && out.stats.trace.exits_found > 0);
     assert!(out.stats.trace.exits_found <= out.stats.trace.probe_rays);
 }
@@ -149,7 +138,7 @@ spp = 16
 "#
     );
     let scene = scene_from(dir, &text);
-    let out = render_stats(&scene, 16);
+    let out = render_stats(&scene, 16, 3);
     let mut sum = 0.0;
     for y in 12..20 {
         for x in 12..20 {
@@ -269,7 +258,7 @@ fn single_scattering_adds_its_closed_form_and_is_only_sampled_when_asked() {
     // η = 1: ∫₀^∞ σs e^{−2σt t} p(−1) E dt = α·E·p/2 = α·E/(8π) for isotropic p = 1/4π.
     let dir = tempfile::tempdir().unwrap();
     let off = scene_from(dir.path(), &single_scatter_scene(false));
-    let out = render_stats(&off, 2);
+    let out = render_stats(&off, 2, 3);
     assert_eq!(out.stats.trace.single_scatter_samples, 0);
     assert!(off.plan.single_scattering.is_empty());
     let on = scene_from(dir.path(), &single_scatter_scene(true));
@@ -288,7 +277,7 @@ fn single_scattering_adds_its_closed_form_and_is_only_sampled_when_asked() {
         .flat_map(|y| (2..14).map(move |x| (x, y, [expected; 3], 0.0)))
         .collect();
     assert_matches(&on, 256, &pixels, 0.02, "diffusion plus single scattering");
-    assert!(render_stats(&on, 2).stats.trace.single_scatter_samples > 0);
+    assert!(render_stats(&on, 2, 3).stats.trace.single_scatter_samples > 0);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! estimation through a rough boundary.
 
 mod common;
-use common::{render_with, scene_from};
+use common::{render_stats, render_with, scene_from};
 use lucent::geometry::Mesh;
 
 /// A 16×16 film looking head-on at the origin from 40 mm, up to the `[integrator]` table.
@@ -93,11 +93,7 @@ fn conservative_walks_in_a_white_furnace_return_exactly_one() {
     for (name, object, material) in cases {
         let scene = scene_from(dir.path(), &furnace(object, material));
         let spp = 64;
-        let out = lucent::render::render(
-            &scene,
-            lucent::render::RenderOptions { spp, seed: 1 },
-            &indicatif::ProgressBar::hidden(),
-        );
+        let out = render_stats(&scene, spp, 1);
         // The only loss allowed is the walks the renderer reports as escaped (rounding put
         // them outside the mesh), each costing one sample: at most 1 in 10⁴ paths.
         let paths = (16 * 16 * spp) as f64;
@@ -176,11 +172,7 @@ radiance = [1.0, 1.0, 1.0]
     );
     let dir = tempfile::tempdir().unwrap();
     let scene = scene_from(dir.path(), &text);
-    let out = lucent::render::render(
-        &scene,
-        lucent::render::RenderOptions { spp: 1024, seed: 3 },
-        &indicatif::ProgressBar::hidden(),
-    );
+    let out = render_stats(&scene, 1024, 3);
     assert_eq!(out.stats.dropped_samples, 0);
     // Walks that rounding puts outside the mesh are ended and counted; here (0.1 µm free
     // paths against ulps of 0.5 µm) about 0.1% of paths, far below the noise.

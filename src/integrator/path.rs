@@ -155,6 +155,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         self.scene.intersect(ray)
     }
 
+    /// As `trace`, on any triangle but `skip`, however close (the walk's query).
+    fn trace_skipping(&mut self, ray: &Ray, skip: u32) -> Option<Hit> {
+        self.stats.closest_rays += 1;
+        self.observer.closest(ray);
+        self.scene.intersect_skipping(ray, skip)
+    }
+
     fn unoccluded(&mut self, ray: &Ray) -> bool {
         self.stats.shadow_rays += 1;
         self.observer.shadow(ray);
@@ -667,9 +674,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // neighbouring facet's plane).
         let mut retry_from = Some(si.offset_origin(dir));
         loop {
-            self.stats.closest_rays += 1;
-            self.observer.closest(&ray);
-            let hit = match (self.scene.intersect_skipping(&ray, skip), last_wall) {
+            let hit = match (self.trace_skipping(&ray, skip), last_wall) {
                 (Some(h), _) => h,
                 // Inside a closed mesh every ray meets a wall. None from a scattering point
                 // means rounding put it a hair beyond the wall its segment was heading for

@@ -94,16 +94,20 @@ pub enum Model {
 }
 
 impl Model {
-    pub fn name(&self) -> &'static str {
+    pub fn kind(&self) -> ModelKind {
         match self {
-            Model::Dipole(_) => "dipole",
-            Model::BetterDipole(_) => "better-dipole",
-            Model::Multipole(_) => "multipole",
-            Model::Layered(_) => "layered",
-            Model::Burley(_) => "burley",
-            Model::Single(_) => "single",
-            Model::Gaussians(_) => "gaussians",
+            Model::Dipole(_) => ModelKind::Dipole,
+            Model::BetterDipole(_) => ModelKind::BetterDipole,
+            Model::Multipole(_) => ModelKind::Multipole,
+            Model::Layered(_) => ModelKind::Layered,
+            Model::Burley(_) => ModelKind::Burley,
+            Model::Single(_) => ModelKind::Single,
+            Model::Gaussians(_) => ModelKind::Gaussians,
         }
+    }
+
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
     }
 
     /// R(r) per mm², from the model itself (tabulated models read their own table).
@@ -418,6 +422,22 @@ pub enum ModelKind {
     RandomWalk,
 }
 
+impl ModelKind {
+    /// The spelling scene files and the command line use.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Dipole => "dipole",
+            ModelKind::BetterDipole => "better-dipole",
+            ModelKind::Multipole => "multipole",
+            ModelKind::Layered => "layered",
+            ModelKind::Burley => "burley",
+            ModelKind::Single => "single",
+            ModelKind::Gaussians => "gaussians",
+            ModelKind::RandomWalk => "random-walk",
+        }
+    }
+}
+
 /// What the profile is of: a homogeneous medium, or a stack of layers per channel.
 #[derive(Clone, Debug)]
 pub enum Medium {
@@ -530,4 +550,19 @@ pub fn coefficients_from_reflectance(
         g,
         eta,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ModelKind;
+    use clap::ValueEnum;
+
+    #[test]
+    fn model_names_are_the_scene_file_and_command_line_spellings() {
+        for kind in ModelKind::value_variants() {
+            let serde = serde_json::to_value(kind).unwrap();
+            assert_eq!(serde.as_str(), Some(kind.name()));
+            assert_eq!(kind.to_possible_value().unwrap().get_name(), kind.name());
+        }
+    }
 }

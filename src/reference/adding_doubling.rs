@@ -188,29 +188,48 @@ struct Layer {
     t: Mat,
 }
 
+/// The quadrature and what one scattering does on it, the same for every thin layer of a
+/// slab: `back` and `fwd` hold w_i·P(μi, μj) into the opposite and the same hemisphere, with
+/// P renormalized per column j so that the discrete phase function scatters exactly what it
+/// removes (Wiscombe 1976's remedy for peaked phase functions on few nodes).
+struct Grid {
+    mu: Vec<f64>,
+    back: Mat,
+    fwd: Mat,
+}
+
+fn grid(slab: &AdSlab, per_interval: usize) -> Grid {
+    let (mu, w) = nodes(slab, per_interval);
+    let n = mu.len();
+    let (mut back, mut fwd) = (Mat::zeros(n), Mat::zeros(n));
+    for j in 0..n {
+        for i in 0..n {
+            back.a[i * n + j] = w[i] * redistribution(mu[i], mu[j], false, slab.g);
+            fwd.a[i * n + j] = w[i] * redistribution(mu[i], mu[j], true, slab.g);
+        }
+        let norm: f64 = (0..n).map(|i| back.at(i, j) + fwd.at(i, j)).sum();
+        for i in 0..n {
+            back.a[i * n + j] /= norm;
+            fwd.a[i * n + j] /= norm;
+        }
+    }
+    Grid { mu, back, fwd }
+}
+
 /// A layer of optical thickness `dtau` ≪ μ, by the infinitesimal generator (Prahl 1995,
 /// section 5.4): single scattering to first order, exact attenuation of the direct beam.
-/// Scattered flux into node i from the flux in node j is w_i·ω·Δτ·P(μi, μj)/μj, with P
-/// renormalized per column so that the discrete phase function scatters exactly what it
-/// removes (Wiscombe 1976's remedy for peaked phase functions on few nodes).
-fn thin_layer(mu: &[f64], w: &[f64], albedo: f64, g: f64, dtau: f64) -> Layer {
-    let n = mu.len();
+/// Scattered flux into node i from the flux in node j is ω·Δτ/μj times the grid's w_i·P.
+fn thin_layer(grid: &Grid, albedo: f64, dtau: f64) -> Layer {
+    let n = grid.mu.len();
     let mut r = Mat::zeros(n);
     let mut t = Mat::zeros(n);
     for j in 0..n {
-        let back: Vec<f64> = (0..n)
-            .map(|i| redistribution(mu[i], mu[j], false, g))
-            .collect();
-        let fwd: Vec<f64> = (0..n)
-            .map(|i| redistribution(mu[i], mu[j], true, g))
-            .collect();
-        let norm: f64 = (0..n).map(|i| w[i] * (back[i] + fwd[i])).sum();
+        let k = albedo * dtau / grid.mu[j];
         for i in 0..n {
-            let k = albedo * dtau / mu[j] * w[i] / norm;
-            r.a[i * n + j] = k * back[i];
-            t.a[i * n + j] = k * fwd[i];
+            r.a[i * n + j] = k * grid.back.at(i, j);
+            t.a[i * n + j] = k * grid.fwd.at(i, j);
         }
-        t.a[j * n + j] += (-dtau / mu[j]).exp();
+        t.a[j * n + j] += (-dtau / grid.mu[j]).exp();
     }
     Layer { r, t }
 }
@@ -227,9 +246,9 @@ fn double(l: &Layer) -> Layer {
 
 /// The layer of optical thickness `tau` by doubling from 2⁻ᵏτ. A half-space is doubled until
 /// its reflection stops changing.
-fn slab_layer(mu: &[f64], w: &[f64], albedo: f64, g: f64, tau: f64, dtau_max: f64) -> Layer {
+fn slab_layer(grid: &Grid, albedo: f64, tau: f64, dtau_max: f64) -> Layer {
     if tau.is_infinite() {
-        let mut layer = thin_layer(mu, w, albedo, g, dtau_max);
+        let mut layer = thin_layer(grid, albedo, dtau_max);
         for _ in 0..80 {
             let next = double(&layer);
             let change = next
@@ -247,7 +266,7 @@ fn slab_layer(mu: &[f64], w: &[f64], albedo: f64, g: f64, tau: f64, dtau_max: f6
         return layer;
     }
     let k = (tau / dtau_max).log2().ceil().max(0.0) as i32;
-    let mut layer = thin_layer(mu, w, albedo, g, tau / 2f64.powi(k));
+    let mut layer = thin_layer(grid, albedo, tau / 2f64.powi(k));
     for _ in 0..k {
         layer = double(&layer);
     }
@@ -256,18 +275,11 @@ fn slab_layer(mu: &[f64], w: &[f64], albedo: f64, g: f64, tau: f64, dtau_max: f6
 
 /// One solution at a given starting thickness: the slab between its two Fresnel interfaces,
 /// combined by the adding equations (Prahl 1995, section 5.5).
-fn solve(slab: &AdSlab, per_interval: usize, dtau_max: f64) -> AdResult {
-    let (mu, w) = nodes(slab, per_interval);
+fn solve(slab: &AdSlab, grid: &Grid, dtau_max: f64) -> AdResult {
+    let mu = &grid.mu;
     let n = mu.len();
     let beam = n - 1;
-    let layer = slab_layer(
-        &mu,
-        &w,
-        slab.albedo,
-        slab.g,
-        slab.optical_thickness,
-        dtau_max,
-    );
+    let layer = slab_layer(grid, slab.albedo, slab.optical_thickness, dtau_max);
     let f_top: Vec<f64> = mu
         .iter()
         .map(|&m| fresnel_inside(m, slab.eta_top))
@@ -311,11 +323,11 @@ fn solve(slab: &AdSlab, per_interval: usize, dtau_max: f64) -> AdResult {
 /// The thin-layer start is first order in its thickness, so the result is extrapolated from
 /// two starting thicknesses (Richardson): 2·x(Δτ/2) − x(Δτ).
 pub fn normal_incidence(slab: &AdSlab, per_interval: usize) -> AdResult {
-    let (mu, _) = nodes(slab, per_interval);
-    let mu_min = mu.iter().copied().fold(1.0, f64::min);
+    let grid = grid(slab, per_interval);
+    let mu_min = grid.mu.iter().copied().fold(1.0, f64::min);
     let dtau = 1e-4 * mu_min;
-    let coarse = solve(slab, per_interval, dtau);
-    let fine = solve(slab, per_interval, dtau / 2.0);
+    let coarse = solve(slab, &grid, dtau);
+    let fine = solve(slab, &grid, dtau / 2.0);
     AdResult {
         specular: fine.specular,
         reflectance: 2.0 * fine.reflectance - coarse.reflectance,

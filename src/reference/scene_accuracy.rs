@@ -30,14 +30,11 @@ pub struct Method {
 
 impl Method {
     pub fn name(&self) -> String {
-        let model = serde_json::to_value(self.model)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default();
+        let model = self.model.name();
         if self.single_scattering {
             format!("{model} + single")
         } else {
-            model
+            model.to_string()
         }
     }
 

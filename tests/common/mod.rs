@@ -3,7 +3,7 @@
 
 use indicatif::ProgressBar;
 use lucent::image::Image;
-use lucent::render::{RenderOptions, render};
+use lucent::render::{RenderOptions, RenderOutput, render};
 use lucent::scene::{Scene, load_scene};
 use std::path::{Path, PathBuf};
 
@@ -119,4 +119,29 @@ pub fn assert_half_space_albedo(image: &Image, omega: [f64; 3]) {
             omega[c]
         );
     }
+}
+
+/// One render on the current thread pool, with its statistics.
+pub fn render_stats(scene: &Scene, spp: u32, seed: u64) -> RenderOutput {
+    render(scene, RenderOptions { spp, seed }, &ProgressBar::hidden())
+}
+
+/// Runs the `lucent` binary with `args`: (exit code, stdout, stderr).
+pub fn lucent(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lucent"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs `lucent` with `args`, which must succeed, and parses what it prints as JSON.
+pub fn lucent_json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = lucent(args);
+    assert_eq!(code, 0, "lucent {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
 }
