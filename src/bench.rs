@@ -42,9 +42,9 @@ pub struct BenchReport {
     pub bare_mixed_rays_per_second: f64,
     /// Renderer throughput over bare throughput on the same mix (target ≥ 0.6).
     pub renderer_share_of_bare: f64,
-    /// The alternative considered: obvhs' binary BVH on the same closest-hit rays.
-    pub bvh2_build_ms: f64,
-    pub bvh2_closest_rays_per_second: f64,
+    /// The alternative: obvhs's own (PLOC-built) CwBvh on the same closest-hit rays.
+    pub ploc_build_ms: f64,
+    pub ploc_closest_rays_per_second: f64,
 }
 
 /// Nanoseconds per call of `f` over `iterations` calls, its results kept alive so the work is
@@ -115,15 +115,15 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         let (t, _) = time_parallel(&shadow, |r| scene.accel.occluded(r));
         best_shadow = best_shadow.min(t.as_secs_f64());
     }
-    let (mut bvh2_build, mut bvh2_trace) = (f64::INFINITY, f64::INFINITY);
+    let (mut ploc_build, mut ploc_trace) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
-        let (b, t, _) = crate::accel::measure_bvh2(
+        let (b, t, _) = crate::accel::measure_ploc(
             &scene.geometry.positions,
             &scene.geometry.indices,
             &closest,
         );
-        bvh2_build = bvh2_build.min(b.as_secs_f64());
-        bvh2_trace = bvh2_trace.min(t.as_secs_f64());
+        ploc_build = ploc_build.min(b.as_secs_f64());
+        ploc_trace = ploc_trace.min(t.as_secs_f64());
     }
     let render_rps = render_rays as f64 / best_render;
     let bare_mixed = (closest.len() + shadow.len()) as f64 / (best_closest + best_shadow);
@@ -141,8 +141,8 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         bare_shadow_rays_per_second: shadow.len() as f64 / best_shadow,
         bare_mixed_rays_per_second: bare_mixed,
         renderer_share_of_bare: render_rps / bare_mixed,
-        bvh2_build_ms: bvh2_build * 1e3,
-        bvh2_closest_rays_per_second: closest.len() as f64 / bvh2_trace,
+        ploc_build_ms: ploc_build * 1e3,
+        ploc_closest_rays_per_second: closest.len() as f64 / ploc_trace,
     }
 }
 

@@ -43,11 +43,66 @@ impl Error {
         }
     }
 
+    /// The same error, about `file` (a write to a temporary file is reported as a write to
+    /// its destination).
+    pub fn for_file(self, file: &Path) -> Self {
+        let file = file.to_path_buf();
+        match self {
+            Error::Input {
+                place,
+                problem,
+                fix,
+                ..
+            } => Error::Input {
+                file,
+                place,
+                problem,
+                fix,
+            },
+            Error::Io { action, source, .. } => Error::Io {
+                file,
+                action,
+                source,
+            },
+            Error::Output { message, .. } => Error::Output { file, message },
+        }
+    }
+
     pub fn io(file: &Path, action: &'static str, source: std::io::Error) -> Self {
         Error::Io {
             file: file.to_path_buf(),
             action,
             source,
         }
+    }
+}
+
+/// Refuses a path that is missing, a folder, or not a file, naming which.
+pub fn check_input_file(path: &Path, what: &str) -> Result<()> {
+    let fix = "check the path; paths in a scene are relative to the scene file";
+    match std::fs::metadata(path) {
+        Err(_) => Err(Error::input(path, what, "the file does not exist", fix)),
+        Ok(m) if m.is_dir() => Err(Error::input(
+            path,
+            what,
+            "this is a folder, not a file",
+            "name the file inside it",
+        )),
+        Ok(m) if !m.is_file() => Err(Error::input(path, what, "this is not a regular file", fix)),
+        Ok(_) => Ok(()),
+    }
+}
+
+/// A number as a person reads it: plain in [1e-4, 1e6), in exponent form beyond, and in its
+/// own precision (an f32 prints as the f32 it is).
+pub fn show<T>(v: T) -> String
+where
+    T: Into<f64> + Copy + std::fmt::Display + std::fmt::LowerExp,
+{
+    let x: f64 = v.into();
+    if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }

@@ -1,11 +1,11 @@
-//! Images: linear float32 EXR, the sRGB PNG preview, and atomic writes (temporary file in
-//! the same folder, then rename), so a failed write never leaves a corrupt or truncated file
-//! and never destroys an earlier image.
+//! Images: linear float32 EXR, the sRGB PNG preview, and reading EXR maps with their declared
+//! size checked first. Writes go through [`crate::output`], so a failed write never leaves a
+//! corrupt file and never destroys an earlier image.
 
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
@@ -48,20 +48,6 @@ pub fn tone_map(c: Rgb, exposure: f32) -> [u8; 3] {
         .map(|v| (srgb_encode(v) * 255.0 + 0.5) as u8)
 }
 
-/// A sibling path for the temporary file: hidden, unique to this process, same folder (so the
-/// rename is atomic on one file system), and ending in the real extension.
-fn temporary_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "image".into());
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial-{}.{ext}", std::process::id()))
-}
-
 fn encode_exr(image: &Image, path: &Path) -> Result<()> {
     exr::prelude::write_rgb_file(path, image.width, image.height, |x, y| {
         let c = image.get(x, y);
@@ -73,7 +59,7 @@ fn encode_exr(image: &Image, path: &Path) -> Result<()> {
     })
 }
 
-fn encode_png(image: &Image, exposure: f32, path: &Path) -> Result<()> {
+pub fn encode_png(image: &Image, exposure: f32, path: &Path) -> Result<()> {
     let file = fs::File::create(path).map_err(|e| Error::io(path, "could not create", e))?;
     let mut encoder = png::Encoder::new(
         std::io::BufWriter::new(file),
@@ -97,82 +83,68 @@ fn encode_png(image: &Image, exposure: f32, path: &Path) -> Result<()> {
     writer.finish().map_err(png_err)
 }
 
-/// Checks that an image can be written at `path`: its folder exists and the path is not a
-/// folder. Run before rendering, so a render is not wasted, and again before writing.
-pub fn check_destination(path: &Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            return Err(Error::input(
-                path,
-                "output path",
-                "its folder does not exist",
-                "create the folder first or choose another path",
-            ));
-        }
-    }
-    if path.is_dir() {
+/// The most pixels lucent reads from one image file: 2²⁷ (a 16384 × 8192 environment map).
+/// A header can declare any size; this and the machine's memory are checked before a pixel is
+/// read, so a tiny file that claims 10¹⁰ pixels is refused instead of exhausting memory.
+pub const MAX_READ_PIXELS: u64 = 1 << 27;
+
+/// Refuses a `width` × `height` image over [`MAX_READ_PIXELS`], or one whose pixels at
+/// `bytes_per_pixel` would not fit in the memory the machine has free.
+pub fn check_pixel_budget(
+    path: &Path,
+    width: usize,
+    height: usize,
+    bytes_per_pixel: u64,
+) -> Result<()> {
+    let pixels = width as u64 * height as u64;
+    if pixels > MAX_READ_PIXELS {
         return Err(Error::input(
             path,
-            "output path",
-            "a folder of that name is in the way",
-            "choose another file name",
+            "image size",
+            format!(
+                "the header declares {width}x{height} pixels, over lucent's limit of {MAX_READ_PIXELS} (16384x8192)"
+            ),
+            "downsample the image",
         ));
     }
-    Ok(())
+    crate::system::check_memory(path, "reading the image", pixels * bytes_per_pixel)
 }
 
-/// Writes the EXR and (if given) the PNG preview, each to a temporary file first; only when
-/// both are complete are they renamed over their destinations, so any failure while encoding
-/// or writing leaves the earlier images untouched.
+/// Writes the EXR and (if given) the PNG preview of an image, all or neither (see
+/// [`crate::output::commit`]).
 pub fn write_outputs(image: &Image, exr_path: &Path, png: Option<(&Path, f32)>) -> Result<()> {
-    check_destination(exr_path)?;
-    if let Some((png_path, _)) = png {
-        check_destination(png_path)?;
-    }
-    let mut written: Vec<(PathBuf, &Path)> = Vec::new();
-    let cleanup = |written: &[(PathBuf, &Path)]| {
-        for (tmp, _) in written {
-            let _ = fs::remove_file(tmp);
-        }
-    };
-    let tmp = temporary_path(exr_path);
-    if let Err(e) = encode_exr(image, &tmp) {
-        let _ = fs::remove_file(&tmp);
-        return Err(e);
-    }
-    written.push((tmp, exr_path));
+    let mut staged = vec![crate::output::Staged::new(exr_path, |tmp| {
+        encode_exr(image, tmp)
+    })?];
     if let Some((png_path, exposure)) = png {
-        let tmp = temporary_path(png_path);
-        if let Err(e) = encode_png(image, exposure, &tmp) {
-            let _ = fs::remove_file(&tmp);
-            cleanup(&written);
-            return Err(e);
-        }
-        written.push((tmp, png_path));
+        staged.push(crate::output::Staged::new(png_path, |tmp| {
+            encode_png(image, exposure, tmp)
+        })?);
     }
-    for (i, (tmp, dest)) in written.iter().enumerate() {
-        if let Err(e) = fs::rename(tmp, dest) {
-            cleanup(&written[i..]);
-            return Err(Error::io(
-                dest,
-                "could not move the finished image into place",
-                e,
-            ));
-        }
-    }
-    Ok(())
+    crate::output::commit(staged)
 }
 
-/// Reads the first RGB(A) layer of an EXR file as linear RGB.
+/// Reads the first RGB(A) layer of an EXR file as linear RGB; the declared size is checked
+/// before the pixels are read.
 pub fn read_exr(path: &Path) -> Result<Image> {
-    if !path.is_file() {
-        return Err(Error::input(
+    crate::error::check_input_file(path, "image file")?;
+    let unreadable = |e: String| {
+        Error::input(
             path,
-            "image file",
-            "the file does not exist",
-            "check the path; paths in a scene are relative to the scene file",
-        ));
-    }
+            "EXR contents",
+            format!("could not read it as an RGB EXR: {e}"),
+            "save the map as an RGB OpenEXR file",
+        )
+    };
+    let meta =
+        exr::meta::MetaData::read_from_file(path, false).map_err(|e| unreadable(e.to_string()))?;
+    let size = meta
+        .headers
+        .first()
+        .map(|h| h.layer_size)
+        .ok_or_else(|| unreadable("it has no layer".into()))?;
+    // The image itself plus the reader's RGBA f32 buffer per pixel.
+    check_pixel_budget(path, size.width(), size.height(), 12 + 16)?;
     let read = exr::prelude::read_first_rgba_layer_from_file(
         path,
         |resolution, _| Image::new(resolution.width(), resolution.height()),
@@ -181,14 +153,7 @@ pub fn read_exr(path: &Path) -> Result<Image> {
             img.pixels[pos.y() * w + pos.x()] = crate::color::Rgb::new(r, g, b);
         },
     )
-    .map_err(|e| {
-        Error::input(
-            path,
-            "EXR contents",
-            format!("could not read it as an RGB EXR: {e}"),
-            "save the map as an RGB OpenEXR file",
-        )
-    })?;
+    .map_err(|e| unreadable(e.to_string()))?;
     Ok(read.layer_data.channel_data.pixels)
 }
 

@@ -19,12 +19,14 @@ pub mod image;
 pub mod integrator;
 pub mod light;
 pub mod math;
+pub mod output;
 pub mod plan;
 pub mod profile;
 pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod stats;
+pub mod system;
 
 pub use color::Rgb;
 pub use error::{Error, Result};

@@ -221,21 +221,37 @@ impl Distribution2D {
     }
 }
 
-/// A pixel's own random stream. Seeded from (scene seed, pixel index) alone, so an image does
-/// not depend on how pixels are spread over threads.
+/// SplitMix64's finalizer (Steele, Lea & Flood 2014): decorrelates neighbouring seeds.
+fn splitmix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A random stream, seeded from (scene seed, pixel index[, sample index]) alone, so an image
+/// does not depend on how pixels are spread over threads or samples over passes.
 pub struct Sampler {
     rng: Pcg32,
 }
 
 impl Sampler {
     pub fn for_pixel(seed: u64, pixel_index: u64) -> Self {
-        // SplitMix64 finalizer (Steele et al. 2014) decorrelates neighbouring pixel seeds.
-        let mut z = seed ^ pixel_index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
         Sampler {
-            rng: Pcg32::seed_from_u64(z),
+            rng: Pcg32::seed_from_u64(splitmix64(
+                seed ^ pixel_index.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            )),
+        }
+    }
+
+    /// The stream of one sample of one pixel: sample `i` of a pixel draws the same numbers
+    /// whichever pass, process or machine renders it, so a render split into passes or sample
+    /// ranges is the same render.
+    pub fn for_sample(seed: u64, pixel_index: u64, sample_index: u32) -> Self {
+        let pixel = splitmix64(seed ^ pixel_index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        Sampler {
+            rng: Pcg32::seed_from_u64(splitmix64(
+                pixel ^ (sample_index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03),
+            )),
         }
     }
 

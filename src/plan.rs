@@ -2,7 +2,7 @@
 //! A scene without translucent materials builds no profile table and traces no probe.
 
 use crate::profile::ModelKind;
-use crate::scene::desc::{MaterialDesc, SceneDesc};
+use crate::scene::desc::{LightDesc, MaterialDesc, SceneDesc};
 use std::collections::BTreeSet;
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -11,6 +11,8 @@ pub struct EffectPlan {
     pub subsurface: Vec<(String, ModelKind, bool)>,
     /// Translucent materials that add single scattering.
     pub single_scattering: Vec<String>,
+    /// What the scene asks that cannot show (said in the plan line).
+    pub notes: Vec<String>,
 }
 
 impl EffectPlan {
@@ -45,9 +47,37 @@ impl EffectPlan {
             })
             .map(|(name, _)| name.clone())
             .collect();
+        // A random walk finds light only by leaving through its boundary; through a smooth one
+        // it leaves along one refracted direction, which never meets a point, spot or
+        // directional light: with only those, the object is black.
+        let area_or_sky = desc
+            .lights
+            .iter()
+            .any(|l| matches!(l, LightDesc::Environment { .. }))
+            || desc.objects.iter().any(|o| {
+                matches!(
+                    desc.materials.get(&o.material),
+                    Some(MaterialDesc::Emitter { .. })
+                )
+            });
+        let notes = if area_or_sky {
+            Vec::new()
+        } else {
+            desc.materials
+                .iter()
+                .filter(|(name, m)| {
+                    used.contains(name.as_str())
+                        && matches!(m, MaterialDesc::Translucent { model: ModelKind::RandomWalk, alpha, .. } if *alpha < 1e-3)
+                })
+                .map(|(name, _)| format!(
+                    "material `{name}` renders black: a random walk leaves a smooth boundary along one refracted direction, which never meets a point, spot or directional light (give the boundary alpha > 0, or add an area or environment light)"
+                ))
+                .collect()
+        };
         EffectPlan {
             subsurface,
             single_scattering,
+            notes,
         }
     }
 
@@ -57,6 +87,14 @@ impl EffectPlan {
 
     /// The one line printed before rendering.
     pub fn summary(&self) -> String {
+        let mut line = self.line();
+        for note in &self.notes {
+            line += &format!("; {note}");
+        }
+        line
+    }
+
+    fn line(&self) -> String {
         if self.subsurface.is_empty() {
             return "plan: surface lighting only".to_string();
         }

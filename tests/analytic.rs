@@ -291,9 +291,10 @@ fn environment_map_over_plane_matches_texel_integral() {
         )
     })
     .collect();
-    // Luminance-based map sampling leaves the blue channel's estimator heavy-tailed; 256 spp
-    // makes the pixel means Gaussian enough for the 5σ bound.
-    assert_matches(&scene, 256, &expected, 1e-5, "environment map");
+    // Luminance-based map sampling leaves the blue channel's estimator heavy-tailed; at 256 spp
+    // a pixel mean still fell 5.4σ out for one choice of streams, 1024 spp makes the means
+    // Gaussian enough for the 5σ bound.
+    assert_matches(&scene, 1024, &expected, 1e-5, "environment map");
 }
 
 #[test]

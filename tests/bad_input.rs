@@ -252,7 +252,8 @@ fn degenerate_triangles_are_skipped_and_counted() {
     );
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(
-        run.stdout.contains("2 degenerate triangles skipped"),
+        run.stdout
+            .contains("2 degenerate and 0 duplicate triangles skipped"),
         "{}",
         run.stdout
     );

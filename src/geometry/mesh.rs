@@ -38,6 +38,30 @@ impl Mesh {
         before - self.indices.len()
     }
 
+    /// Removes triangles that repeat another's three vertex positions (in any order or
+    /// winding) and returns how many. Real meshes carry duplicated faces; they add nothing to
+    /// an image but cost every ray that meets them.
+    pub fn remove_duplicate_triangles(&mut self) -> usize {
+        let before = self.indices.len();
+        let mut seen = std::collections::HashSet::with_capacity(before);
+        let positions = &self.positions;
+        self.indices.retain(|t| {
+            let mut key = t.map(|k| positions[k as usize].to_array().map(f32::to_bits));
+            key.sort_unstable();
+            seen.insert(key)
+        });
+        before - self.indices.len()
+    }
+
+    /// The largest coordinate magnitude of any vertex, and that vertex.
+    pub fn largest_coordinate(&self) -> Option<(f32, usize)> {
+        self.positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.abs().max_element(), i))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
     /// Area-weighted vertex normals from the triangle winding (counter-clockwise is front).
     pub fn compute_smooth_normals(&mut self) {
         let mut normals = vec![Vec3::ZERO; self.positions.len()];

@@ -10,14 +10,7 @@ use std::path::Path;
 /// the file has them for every vertex; otherwise smooth normals are computed from the winding.
 /// Degenerate triangles are *not* removed here; the scene loader removes and counts them.
 pub fn load_obj(path: &Path) -> Result<Mesh> {
-    if !path.is_file() {
-        return Err(Error::input(
-            path,
-            "mesh file",
-            "the file does not exist",
-            "check the path; mesh paths in a scene are relative to the scene file",
-        ));
-    }
+    crate::error::check_input_file(path, "mesh file")?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,

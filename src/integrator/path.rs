@@ -35,6 +35,8 @@ pub struct TraceStats {
     pub single_scatter_samples: u64,
     /// Scattering events of volumetric random walks.
     pub walk_steps: u64,
+    /// Walks ended at the step bound (`MAX_WALK_STEPS` scattering events).
+    pub walks_cut: u64,
     /// Walks that found no wall ahead: rounding put them outside an open or self-touching
     /// mesh. They are ended (their light is lost), and counted so that a render can say so.
     pub walks_escaped: u64,
@@ -51,8 +53,21 @@ impl TraceStats {
         self.exits_found += o.exits_found;
         self.single_scatter_samples += o.single_scatter_samples;
         self.walk_steps += o.walk_steps;
+        self.walks_cut += o.walks_cut;
         self.walks_escaped += o.walks_escaped;
     }
+}
+
+/// Whether the shading frame and the geometry agree that `wi` is a reflection of `wo` (same
+/// side) or a transmission (opposite sides). Where they disagree the shading normal would send
+/// light through an opaque surface: a viewer on the geometric front whose shading normal faces
+/// away gets, from a two-sided BSDF, reflections below the shading plane, and those that point
+/// into the object would bounce inside it (with Cook-Torrance's 4× normalization and F ≈ 1 at
+/// ior 10 the throughput grew to 1e7).
+fn same_event(ng: Vec3, wo_world: Vec3, wi_world: Vec3, wo_local: Vec3, wi_local: Vec3) -> bool {
+    let geometric_reflection = (wo_world.dot(ng) > 0.0) == (wi_world.dot(ng) > 0.0);
+    let shading_reflection = (wo_local.z > 0.0) == (wi_local.z > 0.0);
+    geometric_reflection == shading_reflection
 }
 
 /// Sees every ray the integrator traces. The default does nothing and compiles away; the
@@ -339,9 +354,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 sampler,
                 |wi| {
                     let wi_local = frame.to_local(wi);
-                    // Shading and geometric normals must agree on the side of wi, or light
-                    // would leak through the surface.
-                    ((wi.dot(ng) > 0.0) == (wi_local.z > 0.0)).then(|| {
+                    same_event(ng, wo_world, wi, wo_local, wi_local).then(|| {
                         bsdf.eval(wo_local, wi_local, TransportMode::Radiance) * wi_local.z.abs()
                     })
                 },
@@ -360,7 +373,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             TransportMode::Radiance,
         )?;
         let wi_world = frame.to_world(bs.wi_local);
-        if (wi_world.dot(si.ng) > 0.0) != (bs.wi_local.z > 0.0) {
+        if !same_event(si.ng, wo_world, wi_world, wo_local, bs.wi_local) {
             return None;
         }
         *beta *= bs.weight();
@@ -673,6 +686,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // exact start finds nothing (near an edge, rounding can put the start outside the
         // neighbouring facet's plane).
         let mut retry_from = Some(si.offset_origin(dir));
+        let mut steps = 0u64;
         loop {
             let hit = match (self.trace_skipping(&ray, skip), last_wall) {
                 (Some(h), _) => h,
@@ -719,6 +733,11 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 rescale(&mut f, &mut r);
                 *beta = beta_in * throughput(&f, &r);
                 self.stats.walk_steps += 1;
+                steps += 1;
+                if steps > crate::reference::random_walk::MAX_WALK_STEPS {
+                    self.stats.walks_cut += 1;
+                    return None;
+                }
                 let rr = beta.max_component();
                 if rr < 1.0 {
                     if sampler.next_1d() >= rr {

@@ -92,8 +92,8 @@ impl AreaLight {
         })
     }
 
-    pub fn power(&self) -> f32 {
+    pub fn power(&self) -> f64 {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
-        sides * std::f32::consts::PI * self.area * self.radiance.luminance()
+        sides * std::f64::consts::PI * self.area as f64 * self.radiance.luminance() as f64
     }
 }

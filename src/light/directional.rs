@@ -24,7 +24,8 @@ impl DirectionalLight {
         })
     }
 
-    pub fn power(&self, scene_radius: f32) -> f32 {
-        std::f32::consts::PI * scene_radius * scene_radius * self.irradiance.luminance()
+    pub fn power(&self, scene_radius: f32) -> f64 {
+        let r = scene_radius as f64;
+        std::f64::consts::PI * r * r * self.irradiance.luminance() as f64
     }
 }

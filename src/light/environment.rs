@@ -137,12 +137,13 @@ impl EnvironmentLight {
         })
     }
 
-    pub fn power(&self, scene_radius: f32) -> f32 {
+    pub fn power(&self, scene_radius: f32) -> f64 {
         let mean = match &self.emission {
             Emission::Constant(l) => l.luminance(),
             Emission::Map(m) => m.mean_luminance,
         };
-        PI * scene_radius * scene_radius * mean * self.scale
+        let r = scene_radius as f64;
+        std::f64::consts::PI * r * r * mean as f64 * self.scale as f64
     }
 }
 

@@ -56,7 +56,8 @@ impl Light {
 
     /// Emitted power (luminance-weighted watts) for choosing among lights; lights at infinity
     /// are measured over a disk of the scene's bounding radius, as in pbrt-v3 section 12.4.
-    pub fn power(&self, scene_radius: f32) -> f32 {
+    /// Emitted power in f64: a scene of 1e12 units lit by radiance 1e30 overflows f32.
+    pub fn power(&self, scene_radius: f32) -> f64 {
         match self {
             Light::Point(l) => l.power(),
             Light::Spot(l) => l.power(),

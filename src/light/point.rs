@@ -29,7 +29,7 @@ impl PointLight {
         })
     }
 
-    pub fn power(&self) -> f32 {
-        4.0 * std::f32::consts::PI * self.intensity.luminance()
+    pub fn power(&self) -> f64 {
+        4.0 * std::f64::consts::PI * self.intensity.luminance() as f64
     }
 }

@@ -52,10 +52,11 @@ impl SpotLight {
 
     /// ∫ I·falloff dω: full intensity inside the inner cone, half on average across the
     /// falloff band (pbrt-v4 SpotLight::Phi).
-    pub fn power(&self) -> f32 {
-        let two_pi = 2.0 * std::f32::consts::PI;
-        self.intensity.luminance()
+    pub fn power(&self) -> f64 {
+        let two_pi = 2.0 * std::f64::consts::PI;
+        self.intensity.luminance() as f64
             * two_pi
             * ((1.0 - self.cos_falloff_start) + 0.5 * (self.cos_falloff_start - self.cos_cone))
+                as f64
     }
 }

@@ -40,6 +40,8 @@ pub struct Layered {
 
 /// Radial nodes of the layered table.
 const NODES: usize = 256;
+/// Panels of the inverse Hankel quadrature at most (8 Gauss nodes each).
+const MAX_PANELS: f64 = 4096.0;
 
 impl Layered {
     /// `eta_above` and `eta_below`: absolute indices outside the stack (1 for air).
@@ -154,7 +156,11 @@ impl Layered {
                 }
                 k_max += 8.0 * panel;
             }
-            let (k, w) = hankel::frequency_nodes(k_max.min(cap), panel);
+            // At most MAX_PANELS panels: the remainder's high frequencies come from layers
+            // below the first, which that layer's thickness already blurs, and without a cap
+            // a stack whose remainder never falls quiet (a duplicated thin layer) costs
+            // 10⁵ panels × 256 radii of Bessel functions, 20 s of set-up.
+            let (k, w) = hankel::frequency_nodes(k_max.min(cap).min(MAX_PANELS * panel), panel);
             let (rh, th): (Vec<f64>, Vec<f64>) = k.iter().map(|&kk| remainder(kk)).unzip();
             let rv = hankel::inverse(&rh, &k, &w, &radii)
                 .into_iter()

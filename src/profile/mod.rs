@@ -14,6 +14,7 @@ pub mod dipole;
 pub mod gaussians;
 pub mod hankel;
 pub mod layered;
+pub mod limits;
 pub mod multipole;
 pub mod presets;
 pub mod report;

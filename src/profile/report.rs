@@ -1,6 +1,7 @@
 //! What `lucent profile` prints: per channel Rd, Td, the mean free path and r_max, a radial
 //! table, as text, JSON or CSV, and an SVG plot of R(r)·r on log axes for several models.
 
+use super::limits;
 use super::*;
 use std::collections::BTreeMap;
 
@@ -104,7 +105,12 @@ pub fn parse_material(args: &[String], fdr: FdrMethod) -> std::result::Result<Pr
                     3]
             }
         };
-        if triple.iter().any(|x| !x.is_finite() || *x < 0.0) {
+        // g may be negative (backward scattering), as in the scene format; every other
+        // parameter is a non-negative quantity.
+        if triple
+            .iter()
+            .any(|x| !x.is_finite() || (*x < 0.0 && k != "g"))
+        {
             return Err(format!("`{a}`: values must be finite and non-negative"));
         }
         let known = [
@@ -124,8 +130,23 @@ pub fn parse_material(args: &[String], fdr: FdrMethod) -> std::result::Result<Pr
     let get = |k: &str| values.get(k).copied();
     let eta = get("eta").unwrap_or([1.3; 3]);
     let g = get("g").unwrap_or([0.0; 3]);
-    if g.iter().any(|g| *g >= 1.0) || eta.iter().any(|e| *e <= 0.0) {
-        return Err("g must be below 1 and eta above 0".into());
+    for c in 0..3 {
+        limits::check_g(g[c]).map_err(|e| format!("`g`: {e}"))?;
+        limits::check_eta(eta[c]).map_err(|e| format!("`eta`: {e}"))?;
+        for k in ["sigma_a", "sigma_s_prime", "sigma_s"] {
+            if let Some(v) = get(k) {
+                limits::check_sigma_per_mm(v[c]).map_err(|e| format!("`{k}`: {e}"))?;
+            }
+        }
+        if let Some(v) = get("mfp") {
+            limits::check_length_mm(v[c], "a mean free path of")
+                .map_err(|e| format!("`mfp`: {e}"))?;
+        }
+        if let Some(v) = get("rd") {
+            if v[c] > 1.0 {
+                return Err(format!("`rd`: {} is above 1, which creates energy", v[c]));
+            }
+        }
     }
     let coefficients: [Coefficients; 3] = match (
         get("sigma_a"),

@@ -28,9 +28,19 @@ pub fn henyey_greenstein(cos_theta: f64, g: f64) -> f64 {
 const NODES: usize = 256;
 
 impl SingleScattering {
-    pub fn new(c: &Coefficients) -> SingleScattering {
-        let st = c.sigma_t();
-        let mfp = 1.0 / st;
+    pub fn new(c_mm: &Coefficients) -> SingleScattering {
+        // The profile is scale-free: R₁(r; σt) = σt² R₁(σt r; 1) at fixed albedo, g and η. It
+        // is tabulated in optical units (σt = 1), where the quadrature's tolerances mean the
+        // same for every medium, then scaled to mm; in mm a dense medium's integrand grows as
+        // σt² and the absolute tolerance then drove the adaptive quadrature to its depth limit.
+        let st_mm = c_mm.sigma_t();
+        let c = &Coefficients {
+            sigma_a: c_mm.sigma_a / st_mm,
+            sigma_s: c_mm.sigma_s / st_mm,
+            ..*c_mm
+        };
+        let st = 1.0;
+        let mfp = 1.0;
         let t_in = 1.0 - fresnel_inside(1.0, 1.0 / c.eta);
         let profile = |r: f64| -> f64 {
             let f = |t: f64| {
@@ -85,9 +95,9 @@ impl SingleScattering {
                 30,
             );
         SingleScattering {
-            coefficients: *c,
-            radii,
-            values,
+            coefficients: *c_mm,
+            radii: radii.iter().map(|r| r / st_mm).collect(),
+            values: values.iter().map(|v| v * st_mm * st_mm).collect(),
             total,
         }
     }

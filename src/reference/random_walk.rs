@@ -35,6 +35,8 @@ pub struct WalkTally {
     pub specular: f64,
     pub bounces: u64,
     pub longest_walk: u64,
+    /// Walks cut at [`MAX_WALK_STEPS`] (their weight is lost: a bias of at most their share).
+    pub truncated: u64,
     /// Radial histogram of reflected weight, bins of `bin_mm`.
     pub radial: Vec<f64>,
     pub bin_mm: f64,
@@ -104,6 +106,11 @@ pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize)
 /// The walk through a stack of index-matched layers, top first, between boundaries of
 /// relative index `eta_top` and `eta_bottom`. At an internal interface the flight stops and a
 /// new one is drawn in the next layer: free paths are memoryless, so this is exact.
+/// The most scattering events one planar walk takes. A walk's length has a heavy tail in
+/// media that barely absorb (in a conservative half-space its mean is infinite), so every walk
+/// needs a bound; 10⁷ events is 10⁴ times the mean length in an albedo-0.999999 medium.
+pub const MAX_WALK_STEPS: u64 = 10_000_000;
+
 pub fn simulate_stack(
     layers: &[StackLayer],
     eta_top: f64,
@@ -137,6 +144,10 @@ pub fn simulate_stack(
         let mut k = 0usize;
         loop {
             steps += 1;
+            if steps > MAX_WALK_STEPS {
+                tally.truncated += 1;
+                break;
+            }
             let layer = &layers[k];
             let sigma_t = layer.sigma_a + layer.sigma_s;
             let t = if sigma_t > 0.0 {

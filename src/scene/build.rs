@@ -27,19 +27,19 @@ pub const DEFAULT_SPHERE_SUBDIVISIONS: u32 = 5;
 
 /// Reads, parses, validates and builds the scene at `path`.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    if !path.is_file() {
-        return Err(Error::input(
-            path,
-            "scene file",
-            "the file does not exist",
-            "check the path to the scene file",
-        ));
-    }
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::io(path, "could not read the scene", e))?;
+    let text = super::read_scene_text(path)?;
     let desc = SceneDesc::parse(&text, path)?;
-    build_scene(&desc, path)
+    let mut scene = build_scene(&desc, path)?;
+    scene.stats.scene_id = crate::render::film::scene_id(text.as_bytes());
+    Ok(scene)
 }
+
+/// The largest coordinate magnitude lucent's f32 geometry takes, in scene units. The
+/// watertight triangle test multiplies three sheared coordinate differences (Woop et al. 2013,
+/// the scaled t = e₀z₀ + e₁z₁ + e₂z₂), which overflows f32 (3.4e38) once coordinates pass
+/// about (3.4e38)^(1/3)/2 ≈ 3.5e12; obvhs's build already panics near 1.7e38, where a box's
+/// extent overflows. 1e12 keeps every product finite with margin.
+pub const MAX_COORDINATE: f32 = 1e12;
 
 /// Builds a scene from a validated description; relative paths resolve against the folder of
 /// `scene_path`.
@@ -111,11 +111,19 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     let mut geometry = Geometry::default();
     let mut objects = Vec::new();
     let mut lights = Vec::new();
-    let mut stats = LoadStats::default();
+    let mut stats = LoadStats {
+        inputs: vec![scene_path.to_path_buf()],
+        ..LoadStats::default()
+    };
     for (i, o) in desc.objects.iter().enumerate() {
         let name = o.name.clone().unwrap_or_else(|| format!("objects[{i}]"));
+        let mesh_file = o.file.as_deref().map(|f| base.join(f));
         let mut mesh = match o.shape {
-            ShapeKind::Mesh => load_obj(&base.join(o.file.as_deref().unwrap_or_default()))?,
+            ShapeKind::Mesh => {
+                let file = mesh_file.clone().unwrap_or_default();
+                stats.inputs.push(file.clone());
+                load_obj(&file)?
+            }
             ShapeKind::Sphere => {
                 Mesh::icosphere(o.subdivisions.unwrap_or(DEFAULT_SPHERE_SUBDIVISIONS))
             }
@@ -146,12 +154,22 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
                 t.swap(1, 2);
             }
         }
+        let file = mesh_file.unwrap_or_else(|| scene_path.to_path_buf());
+        if let Some((m, v)) = mesh.largest_coordinate() {
+            if !(m <= MAX_COORDINATE) {
+                return Err(Error::input(
+                    &file,
+                    format!("object `{name}`, vertex {}", v + 1),
+                    format!(
+                        "after the object's transform a coordinate is {m:e}, beyond the {MAX_COORDINATE:e} scene units that f32 geometry can intersect without overflow"
+                    ),
+                    "scale the object or the scene down (scale_mm_per_unit keeps the physical size)",
+                ));
+            }
+        }
         stats.degenerate_triangles_skipped += mesh.remove_degenerate_triangles();
+        stats.duplicate_triangles_skipped += mesh.remove_duplicate_triangles();
         if mesh.indices.is_empty() {
-            let file = o
-                .file
-                .as_deref()
-                .map_or(scene_path.to_path_buf(), |f| base.join(f));
             return Err(Error::input(
                 &file,
                 format!("object `{name}`"),
@@ -304,7 +322,28 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             } => {
                 let emission = match (radiance, map) {
                     (Some(r), _) => Emission::Constant(Rgb::from_array(*r)),
-                    (None, Some(m)) => Emission::Map(load_environment_map(&base.join(m))?),
+                    (None, Some(m)) => {
+                        let path = base.join(m);
+                        stats.inputs.push(path.clone());
+                        let map = load_environment_map(&path)?;
+                        let brightest = map
+                            .texels
+                            .iter()
+                            .map(|c| c.max_component())
+                            .fold(0.0f32, f32::max);
+                        if brightest as f64 * *scale as f64 > super::validate::MAX_LIGHT as f64 {
+                            return Err(Error::input(
+                                scene_path,
+                                format!("field `lights[{i}].scale`"),
+                                format!(
+                                    "the map's brightest pixel ({brightest:e}) times the scale is above {:e}",
+                                    super::validate::MAX_LIGHT
+                                ),
+                                "scale the light down: images are linear, so only the exposure changes",
+                            ));
+                        }
+                        Emission::Map(map)
+                    }
                     (None, None) => {
                         return Err(Error::input(
                             scene_path,
@@ -389,7 +428,7 @@ fn load_environment_map(path: &Path) -> Result<EnvironmentMap> {
 fn light_selection(lights: &[Light], scene_radius: f32) -> Distribution1D {
     let powers: Vec<f64> = lights
         .iter()
-        .map(|l| l.power(scene_radius).max(0.0) as f64)
+        .map(|l| l.power(scene_radius).max(0.0))
         .collect();
     let total: f64 = powers.iter().sum();
     let n = lights.len() as f64;
@@ -409,11 +448,16 @@ fn light_selection(lights: &[Light], scene_radius: f32) -> Distribution1D {
 /// The one conversion from a (validated) material description to its BSDF; None for a
 /// material that only emits.
 pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
-    fn ggx(alpha: f32, alpha_y: Option<f32>) -> Ggx {
-        Ggx {
-            alpha_x: alpha,
-            alpha_y: alpha_y.unwrap_or(alpha),
-        }
+    /// The rough surface's GGX distribution, or None where it is effectively smooth. As in
+    /// pbrt-v4's TrowbridgeReitzDistribution: below 1e-3 on both axes the lobe is a mirror
+    /// (GGX's D overflows long before α = 0); otherwise each axis is at least 1e-4, since an
+    /// anisotropic D with one axis at 0 is 0/0 everywhere.
+    fn ggx(alpha: f32, alpha_y: Option<f32>) -> Option<Ggx> {
+        let alpha_y = alpha_y.unwrap_or(alpha);
+        (alpha.max(alpha_y) >= 1e-3).then(|| Ggx {
+            alpha_x: alpha.max(1e-4),
+            alpha_y: alpha_y.max(1e-4),
+        })
     }
     Some(match m {
         MaterialDesc::Lambert { albedo } => Bsdf::Lambert(Lambert {
@@ -427,17 +471,14 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             alpha,
             alpha_y,
             height_correlated,
-        } => {
-            if *alpha == 0.0 && alpha_y.is_none_or(|a| a == 0.0) {
-                Bsdf::SmoothDielectric(SmoothDielectric { eta: *ior })
-            } else {
-                Bsdf::GgxDielectric(GgxDielectric {
-                    distribution: ggx(*alpha, *alpha_y),
-                    eta: *ior,
-                    correlated: *height_correlated,
-                })
-            }
-        }
+        } => match ggx(*alpha, *alpha_y) {
+            None => Bsdf::SmoothDielectric(SmoothDielectric { eta: *ior }),
+            Some(distribution) => Bsdf::GgxDielectric(GgxDielectric {
+                distribution,
+                eta: *ior,
+                correlated: *height_correlated,
+            }),
+        },
         MaterialDesc::Conductor {
             metal,
             eta,
@@ -451,14 +492,13 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
                 None => (Rgb::from_array((*eta)?), Rgb::from_array((*k)?)),
             };
             let fresnel = Fresnel::Conductor { eta, k };
-            if *alpha == 0.0 && alpha_y.is_none_or(|a| a == 0.0) {
-                Bsdf::SmoothConductor(SmoothConductor { fresnel })
-            } else {
-                Bsdf::GgxReflection(GgxReflection {
-                    distribution: ggx(*alpha, *alpha_y),
+            match ggx(*alpha, *alpha_y) {
+                None => Bsdf::SmoothConductor(SmoothConductor { fresnel }),
+                Some(distribution) => Bsdf::GgxReflection(GgxReflection {
+                    distribution,
                     fresnel,
                     correlated: *height_correlated,
-                })
+                }),
             }
         }
         MaterialDesc::Ggx {
@@ -466,11 +506,18 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             alpha,
             alpha_y,
             height_correlated,
-        } => Bsdf::GgxReflection(GgxReflection {
-            distribution: ggx(*alpha, *alpha_y),
-            fresnel: Fresnel::Dielectric { eta: *ior },
-            correlated: *height_correlated,
-        }),
+        } => {
+            let fresnel = Fresnel::Dielectric { eta: *ior };
+            match ggx(*alpha, *alpha_y) {
+                // The specular lobe alone, smooth: a mirror with the dielectric's Fresnel.
+                None => Bsdf::SmoothConductor(SmoothConductor { fresnel }),
+                Some(distribution) => Bsdf::GgxReflection(GgxReflection {
+                    distribution,
+                    fresnel,
+                    correlated: *height_correlated,
+                }),
+            }
+        }
         MaterialDesc::OrenNayar {
             albedo,
             alpha,
@@ -511,14 +558,13 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
         }),
         MaterialDesc::Translucent { ior, alpha, .. } => {
             let eta = ior.unwrap_or_else(|| translucent_default_ior(m));
-            if *alpha == 0.0 {
-                Bsdf::SmoothDielectric(SmoothDielectric { eta })
-            } else {
-                Bsdf::GgxDielectric(GgxDielectric {
-                    distribution: ggx(*alpha, None),
+            match ggx(*alpha, None) {
+                None => Bsdf::SmoothDielectric(SmoothDielectric { eta }),
+                Some(distribution) => Bsdf::GgxDielectric(GgxDielectric {
+                    distribution,
                     eta,
                     correlated: true,
-                })
+                }),
             }
         }
         MaterialDesc::Emitter { .. } => return None,

@@ -3,6 +3,7 @@
 
 pub mod build;
 pub mod desc;
+pub mod validate;
 
 use crate::accel::{Accel, Hit, Ray};
 use crate::bsdf::Bsdf;
@@ -12,6 +13,25 @@ use crate::math::Distribution1D;
 use glam::{Vec2, Vec3};
 
 pub use build::load_scene;
+
+/// Reads a scene file as UTF-8 text; a file that is not UTF-8 is refused with the line and
+/// column of its first invalid byte.
+pub fn read_scene_text(path: &std::path::Path) -> crate::Result<String> {
+    crate::error::check_input_file(path, "scene file")?;
+    let bytes =
+        std::fs::read(path).map_err(|e| crate::Error::io(path, "could not read the scene", e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = valid.iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = valid.len() - valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
+        crate::Error::input(
+            path,
+            format!("line {line}, column {column}"),
+            "the file is not UTF-8 text (an invalid byte is there)",
+            "save the scene file as UTF-8",
+        )
+    })
+}
 
 /// What a surface does: scatter (a BSDF), emit, or both.
 #[derive(Clone, Debug)]
@@ -55,6 +75,12 @@ pub struct FilmSettings {
 pub struct LoadStats {
     pub triangles: usize,
     pub degenerate_triangles_skipped: usize,
+    /// Triangles that repeated another's vertices, removed before the BVH was built.
+    pub duplicate_triangles_skipped: usize,
+    /// Every file the scene read (the scene file, meshes, maps): no output may be one of them.
+    pub inputs: Vec<std::path::PathBuf>,
+    /// Identifies the scene text, so checkpoints are only continued by the same scene.
+    pub scene_id: u64,
     /// What the scene asks that f32 geometry cannot do faithfully (printed before a render).
     pub warnings: Vec<String>,
 }

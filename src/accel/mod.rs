@@ -4,10 +4,12 @@
 //! shared edge or vertex never slip through; all-hits queries merge the duplicate hits that a
 //! shared edge then produces.
 
+mod build;
+
 use glam::{Vec3, Vec3A};
 use obvhs::{
-    BvhBuildParams, cwbvh::CwBvh, cwbvh::builder::build_cwbvh_from_tris, ray::RayHit,
-    triangle::Triangle,
+    bvh2::reinsertion::ReinsertionOptimizer, cwbvh::CwBvh, cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh,
+    ray::RayHit, triangle::Triangle,
 };
 use std::time::{Duration, Instant};
 
@@ -170,8 +172,10 @@ pub struct Accel {
 }
 
 impl Accel {
-    /// Builds with obvhs' `medium` preset: it has no pre-splits, so no triangle is referenced
-    /// twice (pre-splitting would duplicate all-hits results).
+    /// Builds the binary BVH with lucent's binned SAH builder (near-linear for any input; see
+    /// [`build`]), improves it with obvhs's reinsertion at the batch ratio of its `medium`
+    /// preset, and converts it to obvhs's CwBvh (at most 3 triangles per leaf, children in
+    /// traversal order). No triangle is referenced twice, so all-hits queries see each once.
     pub fn build(positions: &[Vec3], indices: &[[u32; 3]]) -> Accel {
         let start = Instant::now();
         if indices.is_empty() {
@@ -183,8 +187,10 @@ impl Accel {
             };
         }
         let tris = obvhs_triangles(positions, indices);
-        let mut core = Duration::ZERO;
-        let bvh = build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut core);
+        let boxes: Vec<_> = tris.iter().map(|t| t.aabb()).collect();
+        let mut bvh2 = build::build_bvh2(&boxes);
+        ReinsertionOptimizer::default().run(&mut bvh2, 0.05, None);
+        let bvh = bvh2_to_cwbvh(&bvh2, 3, true, false);
         let scene_index = bvh.primitive_indices.clone();
         let triangles = scene_index
             .iter()
@@ -311,10 +317,10 @@ impl Accel {
     }
 }
 
-/// For the benchmark's choice of BVH: builds obvhs' binary Bvh2 (same `medium` preset) over the
-/// same triangles and traces `rays` for their closest hits with the same watertight test.
-/// Returns (build time, trace time, hits).
-pub fn measure_bvh2(
+/// For the benchmark's choice of builder: builds obvhs's own CwBvh (its PLOC builder, `medium`
+/// preset) over the same triangles and traces `rays` for their closest hits with the same
+/// watertight test. Returns (build time, trace time, hits).
+pub fn measure_ploc(
     positions: &[Vec3],
     indices: &[[u32; 3]],
     rays: &[Ray],
@@ -323,9 +329,9 @@ pub fn measure_bvh2(
     let start = Instant::now();
     let tris = obvhs_triangles(positions, indices);
     let mut core = Duration::ZERO;
-    let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(
+    let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
         &tris,
-        BvhBuildParams::medium_build(),
+        obvhs::BvhBuildParams::medium_build(),
         &mut core,
     );
     let ordered: Vec<[Vec3A; 3]> = bvh

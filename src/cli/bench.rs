@@ -1,0 +1,120 @@
+//! `lucent bench` and `lucent bench-translucent`: measured speed.
+
+use super::{out, thread_pool};
+use clap::Args;
+use lucent::Result;
+use lucent::scene::load_scene;
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct BenchArgs {
+    #[arg(default_value = "scenes/bench.toml")]
+    scene: PathBuf,
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..))]
+    spp: u32,
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
+    repeats: u64,
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+pub struct BenchTranslucentArgs {
+    #[arg(default_values_t = ["scenes/marble.toml".to_string(), "scenes/milk.toml".to_string(), "scenes/skin.toml".to_string(), "scenes/leaf.toml".to_string(), "scenes/jade-front.toml".to_string(), "scenes/jade-back.toml".to_string()])]
+    scenes: Vec<String>,
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    spp: u32,
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..))]
+    repeats: u64,
+}
+
+pub fn run(a: BenchArgs) -> Result<()> {
+    let scene = load_scene(&a.scene)?;
+    let pool = thread_pool(a.threads)?;
+    let r = pool.install(|| lucent::bench::run(&scene, a.spp, a.repeats as usize));
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&r).expect("a report of numbers serializes")
+        );
+        return Ok(());
+    }
+    out!(
+        "scene                  {} ({} triangles, {} threads)",
+        a.scene.display(),
+        r.triangles,
+        r.threads
+    );
+    out!("BVH build (CwBvh)      {:.1} ms (median)", r.bvh_build_ms);
+    out!(
+        "bare closest hit       {:.2} Mrays/s on {} recorded rays",
+        r.bare_closest_rays_per_second / 1e6,
+        r.recorded_closest_rays
+    );
+    out!(
+        "bare shadow            {:.2} Mrays/s on {} recorded rays",
+        r.bare_shadow_rays_per_second / 1e6,
+        r.recorded_shadow_rays
+    );
+    out!(
+        "bare mixed             {:.2} Mrays/s",
+        r.bare_mixed_rays_per_second / 1e6
+    );
+    out!(
+        "renderer               {:.2} Mrays/s ({} rays, {} spp, {:.3} s)",
+        r.render_rays_per_second / 1e6,
+        r.render_rays,
+        r.spp,
+        r.render_seconds
+    );
+    out!(
+        "renderer / bare        {:.0}% (target at least 60%)",
+        100.0 * r.renderer_share_of_bare
+    );
+    out!(
+        "obvhs PLOC CwBvh       build {:.1} ms, closest hit {:.2} Mrays/s on the same rays (lucent builds with binned SAH)",
+        r.ploc_build_ms,
+        r.ploc_closest_rays_per_second / 1e6
+    );
+    Ok(())
+}
+
+pub fn run_translucent(a: BenchTranslucentArgs) -> Result<()> {
+    out!(
+        "{:24} {:>14} {:>14} {:>8} {:>12} {:>12} {:>14} {:>14}",
+        "scene",
+        "translucent",
+        "opaque",
+        "ratio",
+        "Mrays/s tr.",
+        "Mrays/s op.",
+        "random walk",
+        "Msteps/s"
+    );
+    for path in &a.scenes {
+        let translucent = load_scene(Path::new(path))?;
+        let mut opaque = load_scene(Path::new(path))?;
+        lucent::bench::make_opaque(&mut opaque);
+        let r =
+            lucent::bench::translucent_row(path, &translucent, &opaque, a.spp, a.repeats as usize);
+        let walk = match lucent::bench::random_walk_timing(Path::new(path), a.spp)? {
+            Some((ns, steps)) => (format!("{ns:.0} ns"), format!("{:.2}", steps / 1e6)),
+            None => ("n/a".to_string(), "-".to_string()),
+        };
+        out!(
+            "{:24} {:>11.0} ns {:>11.0} ns {:>7.2}x {:>12.2} {:>12.2} {:>14} {:>14}",
+            r.scene,
+            r.translucent_ns_per_sample,
+            r.opaque_ns_per_sample,
+            r.ratio,
+            r.translucent_rays_per_second / 1e6,
+            r.opaque_rays_per_second / 1e6,
+            walk.0,
+            walk.1
+        );
+    }
+    Ok(())
+}

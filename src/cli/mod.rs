@@ -1,0 +1,125 @@
+//! The command line, one module per subcommand; each is a thin call into the library.
+
+pub mod accuracy;
+pub mod bench;
+pub mod bsdf;
+pub mod merge;
+pub mod mesh;
+pub mod profile;
+pub mod render;
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use lucent::{Error, Result};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "lucent",
+    version,
+    about = "A physically based renderer for translucent materials"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene file to a linear float32 EXR and an sRGB PNG preview.
+    Render(render::RenderArgs),
+    /// Combine renders of disjoint sample ranges of one scene into one image.
+    Merge(merge::MergeArgs),
+    /// Write a generated mesh as OBJ (the meshes lucent ships are made this way).
+    Mesh(mesh::MeshArgs),
+    /// Print the measured overview table of the surface models (Montes & Ureña 2012 columns).
+    BsdfTable(bsdf::BsdfTableArgs),
+    /// Evaluate one surface model.
+    Bsdf {
+        #[command(subcommand)]
+        command: bsdf::BsdfCommand,
+    },
+    /// Evaluate diffusion profiles: Rd, Td, mean free path, r_max, a radial table, a plot.
+    Profile(profile::ProfileArgs),
+    /// Time profile evaluation, radius sampling and set-up per model.
+    ProfileBench,
+    /// How far each subsurface method is from the random-walk reference, and what it costs:
+    /// in a scene (error against time per method, with bias floors and the crossover), or for
+    /// a profile alone (`--profile`: R(r) against the walk's radial exitance).
+    Accuracy(accuracy::AccuracyArgs),
+    /// Time per sample of translucent scenes against the same objects opaque.
+    BenchTranslucent(bench::BenchTranslucentArgs),
+    /// Measure BVH build time, bare BVH throughput on the renderer's rays, and renderer speed.
+    Bench(bench::BenchArgs),
+}
+
+impl Command {
+    /// Runs the command; the exit code is success unless a render was interrupted.
+    pub fn run(self) -> Result<ExitCode> {
+        match self {
+            Command::Render(a) => return render::run(a),
+            Command::Merge(a) => return merge::run(a),
+            Command::Mesh(a) => mesh::run(a),
+            Command::BsdfTable(a) => bsdf::run_table(a),
+            Command::Bsdf { command } => bsdf::run(command),
+            Command::Profile(a) => profile::run(a),
+            Command::ProfileBench => profile::run_bench(),
+            Command::Accuracy(a) => accuracy::run(a),
+            Command::BenchTranslucent(a) => bench::run_translucent(a),
+            Command::Bench(a) => bench::run(a),
+        }?;
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+/// Prints to standard output, ignoring a closed pipe (`lucent ... | head` must not panic).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+pub(crate) use out;
+
+/// The most worker threads lucent starts: far above any core count it is measured on, and
+/// low enough that a typo (`--threads 100000`) cannot exhaust the process's memory for stacks.
+pub const MAX_THREADS: usize = 1024;
+
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 || n > MAX_THREADS {
+            return Err(Error::input(
+                Path::new("command line"),
+                "--threads",
+                format!("{n} threads is outside 1..={MAX_THREADS}"),
+                "give between 1 and 1024 threads (default: one per core)",
+            ));
+        }
+        builder = builder.num_threads(n);
+    }
+    builder.build().map_err(|e| {
+        Error::input(
+            Path::new("command line"),
+            "--threads",
+            format!("could not start threads: {e}"),
+            "give fewer threads",
+        )
+    })
+}
+
+/// A progress bar on a terminal, hidden otherwise; `what` fills the template's message.
+pub fn progress_bar(len: u64, template: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(template)
+            .expect("the templates are fixed strings")
+            .progress_chars("=> "),
+    );
+    bar
+}

@@ -1,0 +1,330 @@
+//! Renders a scene onto a [`Film`]: in passes of whole samples per pixel, tiles spread over
+//! rayon's threads, each sample drawing from its own random stream (so the image is
+//! bit-identical for a seed whatever the thread count, pass sizes or sample ranges), and a
+//! guard that keeps NaN, Inf and negative samples off the film and counts them.
+//!
+//! A pass is committed whole or not at all: an interrupt, or a time limit that a pass overruns,
+//! discards the pass under way, so the film always holds the same number of samples in every
+//! pixel and can be continued exactly (`--resume`).
+
+pub mod film;
+
+pub use film::Film;
+
+use crate::image::Image;
+use crate::integrator::{PathTracer, RayObserver, TraceStats};
+use crate::math::Sampler;
+use crate::scene::Scene;
+use glam::Vec2;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+pub const TILE_SIZE: u32 = 16;
+
+/// A pass aims at this long, so an interrupt loses at most about this much work and the
+/// progress of checkpoints and time limits is fine-grained; shorter when checkpoints are more
+/// frequent. Pass sizes change no pixel (each sample has its own stream).
+const PASS_SECONDS: f64 = 2.0;
+
+#[derive(Clone, Copy, Debug)]
+pub struct RenderOptions {
+    pub spp: u32,
+    pub seed: u64,
+}
+
+impl RenderOptions {
+    pub fn from_scene(scene: &Scene) -> Self {
+        RenderOptions {
+            spp: scene.film.spp,
+            seed: scene.film.seed,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderStats {
+    pub trace: TraceStats,
+    /// Samples committed to the film by this run.
+    pub samples: u64,
+    /// Samples whose radiance was NaN, infinite or negative, and so were not added.
+    pub dropped_samples: u64,
+    /// Passes committed.
+    pub passes: u32,
+    pub wall_time: Duration,
+}
+
+impl RenderStats {
+    pub fn rays_per_second(&self) -> f64 {
+        self.trace.rays() as f64 / self.wall_time.as_secs_f64().max(1e-9)
+    }
+    fn add(&mut self, other: &RenderStats) {
+        self.trace.add(&other.trace);
+        self.samples += other.samples;
+        self.dropped_samples += other.dropped_samples;
+    }
+}
+
+pub struct RenderOutput {
+    pub image: Image,
+    pub stats: RenderStats,
+}
+
+/// When a render should stop before its last sample.
+#[derive(Clone, Copy, Default)]
+pub struct Control<'a> {
+    /// Set from outside (a signal handler) to stop at once; the pass under way is discarded.
+    pub interrupt: Option<&'a AtomicBool>,
+    /// Stop at the last pass boundary before this instant.
+    pub deadline: Option<Instant>,
+    /// Call the checkpoint callback after a pass when this long has passed since the last.
+    pub checkpoint_every: Option<Duration>,
+}
+
+impl Control<'_> {
+    fn interrupted(&self) -> bool {
+        self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+    fn should_stop(&self) -> bool {
+        self.interrupted() || self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+}
+
+/// Why [`render_film`] returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    Finished,
+    Interrupted,
+    TimeLimit,
+}
+
+/// Bytes a render of `width` × `height` needs, per pixel: the film's f64 sums (24), the pass
+/// under way (24), the f32 image (12), the EXR's channels (36) and its encoder's copy (36),
+/// the PNG's bytes (3).
+pub fn memory_estimate_bytes(width: u32, height: u32) -> u64 {
+    width as u64 * height as u64 * (24 + 24 + 12 + 36 + 36 + 3)
+}
+
+struct Tile {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+}
+
+fn tiles(width: u32, height: u32) -> Vec<Tile> {
+    let mut out = Vec::new();
+    for y0 in (0..height).step_by(TILE_SIZE as usize) {
+        for x0 in (0..width).step_by(TILE_SIZE as usize) {
+            out.push(Tile {
+                x0,
+                y0,
+                x1: (x0 + TILE_SIZE).min(width),
+                y1: (y0 + TILE_SIZE).min(height),
+            });
+        }
+    }
+    out
+}
+
+/// One pass: samples `first..last` of every pixel, added to the film's sums in sample order.
+/// Returns each tile's new sums, or None if `stop` fired (nothing is then changed).
+fn render_pass<O: RayObserver + Send>(
+    scene: &Scene,
+    film: &Film,
+    tiles: &[Tile],
+    (first, last): (u32, u32),
+    stop: &(dyn Fn() -> bool + Sync),
+    progress: &ProgressBar,
+    make_observer: &(dyn Fn() -> O + Sync),
+) -> Option<(Vec<Vec<[f64; 3]>>, RenderStats, Vec<O>)> {
+    let width = film.width;
+    let results: Vec<Option<(Vec<[f64; 3]>, RenderStats, O)>> = tiles
+        .par_iter()
+        .map(|tile| {
+            let mut tracer = PathTracer::with_observer(scene, make_observer());
+            let mut stats = RenderStats::default();
+            let mut sums = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
+            for y in tile.y0..tile.y1 {
+                for x in tile.x0..tile.x1 {
+                    if stop() {
+                        return None;
+                    }
+                    let pixel_index = y as u64 * width as u64 + x as u64;
+                    let mut sum = film.sums[pixel_index as usize];
+                    for s in first..last {
+                        let mut sampler = Sampler::for_sample(film.seed, pixel_index, s);
+                        let jitter = sampler.next_2d();
+                        let ray = scene
+                            .camera
+                            .generate_ray(Vec2::new(x as f32, y as f32) + jitter);
+                        let l = tracer.radiance(ray, &mut sampler);
+                        stats.samples += 1;
+                        if l.is_valid_radiance() {
+                            sum[0] += l.r as f64;
+                            sum[1] += l.g as f64;
+                            sum[2] += l.b as f64;
+                        } else {
+                            stats.dropped_samples += 1;
+                        }
+                    }
+                    sums.push(sum);
+                }
+            }
+            stats.trace = tracer.stats;
+            progress.inc(sums.len() as u64 * (last - first) as u64);
+            Some((sums, stats, tracer.observer))
+        })
+        .collect();
+    let mut stats = RenderStats::default();
+    let mut all_sums = Vec::with_capacity(results.len());
+    let mut observers = Vec::with_capacity(results.len());
+    for r in results {
+        let (sums, tile_stats, observer) = r?;
+        stats.add(&tile_stats);
+        all_sums.push(sums);
+        observers.push(observer);
+    }
+    Some((all_sums, stats, observers))
+}
+
+fn commit_pass(film: &mut Film, tiles: &[Tile], sums: Vec<Vec<[f64; 3]>>, last: u32) {
+    for (tile, tile_sums) in tiles.iter().zip(sums) {
+        let tile_width = (tile.x1 - tile.x0) as usize;
+        for (i, s) in tile_sums.into_iter().enumerate() {
+            let (x, y) = (
+                tile.x0 as usize + i % tile_width,
+                tile.y0 as usize + i / tile_width,
+            );
+            film.sums[y * film.width as usize + x] = s;
+        }
+    }
+    film.end = last;
+}
+
+/// Renders samples `film.end..end` onto `film`, pass by pass, until done or `control` stops
+/// it; `checkpoint` is called with the film after passes as `control.checkpoint_every` asks.
+/// `progress` counts pixel samples.
+pub fn render_film(
+    scene: &Scene,
+    film: &mut Film,
+    end: u32,
+    control: &Control,
+    progress: &ProgressBar,
+    mut checkpoint: impl FnMut(&Film) -> crate::Result<()>,
+) -> crate::Result<(RenderStats, Stop)> {
+    let start = Instant::now();
+    let tiles = tiles(film.width, film.height);
+    let pixels = film.width as u64 * film.height as u64;
+    progress.set_length(pixels * end.saturating_sub(film.end) as u64);
+    let stop = || control.should_stop();
+    let target = control
+        .checkpoint_every
+        .map_or(PASS_SECONDS, |c| c.as_secs_f64().min(PASS_SECONDS));
+    let mut stats = RenderStats::default();
+    let mut pass_spp: u32 = 1;
+    let mut seconds_per_spp: Option<f64> = None;
+    let mut last_checkpoint = Instant::now();
+    let outcome = loop {
+        if film.end >= end {
+            break Stop::Finished;
+        }
+        let mut n = pass_spp.min(end - film.end);
+        if let (Some(deadline), Some(t)) = (control.deadline, seconds_per_spp) {
+            let left = deadline
+                .saturating_duration_since(Instant::now())
+                .as_secs_f64();
+            n = n.min((left / t) as u32);
+            if n == 0 {
+                break Stop::TimeLimit;
+            }
+        }
+        let pass_start = Instant::now();
+        let last = film.end + n;
+        let Some((sums, pass_stats, _)) = render_pass(
+            scene,
+            film,
+            &tiles,
+            (film.end, last),
+            &stop,
+            progress,
+            &|| crate::integrator::NoObserver,
+        ) else {
+            break if control.interrupted() {
+                Stop::Interrupted
+            } else {
+                Stop::TimeLimit
+            };
+        };
+        commit_pass(film, &tiles, sums, last);
+        film.dropped += pass_stats.dropped_samples;
+        stats.add(&pass_stats);
+        stats.passes += 1;
+        let t = pass_start.elapsed().as_secs_f64().max(1e-6) / n as f64;
+        seconds_per_spp = Some(t);
+        pass_spp = ((target / t) as u32).clamp(1, n.saturating_mul(2));
+        if control
+            .checkpoint_every
+            .is_some_and(|every| last_checkpoint.elapsed() >= every)
+            && film.end < end
+        {
+            checkpoint(film)?;
+            last_checkpoint = Instant::now();
+        }
+    };
+    stats.wall_time = start.elapsed();
+    Ok((stats, outcome))
+}
+
+/// Renders samples `0..options.spp` on the current rayon pool (wrap the call in
+/// `ThreadPool::install` to choose the thread count). `progress` counts pixel samples.
+pub fn render(scene: &Scene, options: RenderOptions, progress: &ProgressBar) -> RenderOutput {
+    let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0);
+    let (stats, _) = render_film(
+        scene,
+        &mut film,
+        options.spp,
+        &Control::default(),
+        progress,
+        |_| Ok(()),
+    )
+    .expect("a render without checkpoints cannot fail");
+    RenderOutput {
+        image: film.image(),
+        stats,
+    }
+}
+
+/// As [`render`] in one pass, with a ray observer per tile; returns the observers in tile
+/// order.
+pub fn render_observed<O: RayObserver + Send>(
+    scene: &Scene,
+    options: RenderOptions,
+    progress: &ProgressBar,
+    make_observer: impl Fn() -> O + Sync,
+) -> (RenderOutput, Vec<O>) {
+    let start = Instant::now();
+    let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0);
+    let tiles = tiles(film.width, film.height);
+    let (sums, mut stats, observers) = render_pass(
+        scene,
+        &film,
+        &tiles,
+        (0, options.spp),
+        &|| false,
+        progress,
+        &make_observer,
+    )
+    .expect("a pass that is never stopped completes");
+    commit_pass(&mut film, &tiles, sums, options.spp);
+    stats.passes = 1;
+    stats.wall_time = start.elapsed();
+    (
+        RenderOutput {
+            image: film.image(),
+            stats,
+        },
+        observers,
+    )
+}
