@@ -48,15 +48,15 @@ pub fn check_file_destination(path: &Path) -> Result<()> {
             "remove the trailing slash, e.g. out/image.exr",
         ));
     }
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            return Err(Error::input(
-                path,
-                "output path",
-                "its folder does not exist",
-                "create the folder first or choose another path",
-            ));
-        }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        return Err(Error::input(
+            path,
+            "output path",
+            "its folder does not exist",
+            "create the folder first or choose another path",
+        ));
     }
     if path.is_dir() {
         return Err(Error::input(
@@ -66,16 +66,16 @@ pub fn check_file_destination(path: &Path) -> Result<()> {
             "choose another file name",
         ));
     }
-    if let Some(name) = path.file_name() {
-        // Most file systems take names of at most 255 bytes (NAME_MAX on Linux).
-        if name.len() > 255 {
-            return Err(Error::input(
-                path,
-                "output path",
-                format!("the file name is {} bytes long", name.len()),
-                "use a file name of at most 255 bytes",
-            ));
-        }
+    // Most file systems take names of at most 255 bytes (NAME_MAX on Linux).
+    if let Some(name) = path.file_name()
+        && name.len() > 255
+    {
+        return Err(Error::input(
+            path,
+            "output path",
+            format!("the file name is {} bytes long", name.len()),
+            "use a file name of at most 255 bytes",
+        ));
     }
     let tmp = temporary_path(path);
     match fs::OpenOptions::new()

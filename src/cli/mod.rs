@@ -123,3 +123,14 @@ pub fn progress_bar(len: u64, template: &str) -> ProgressBar {
     );
     bar
 }
+
+/// Runs `work` with a spinner and its elapsed time on a terminal, for set-up whose length the
+/// input decides (large meshes, layered profile tables).
+pub fn with_spinner<T>(what: &str, work: impl FnOnce() -> T) -> T {
+    let bar = progress_bar(0, "{spinner} {msg}, {elapsed}");
+    bar.set_message(what.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let out = work();
+    bar.finish_and_clear();
+    out
+}

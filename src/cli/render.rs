@@ -123,7 +123,9 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     }
     let pool = thread_pool(a.threads)?;
     let load_start = Instant::now();
-    let scene = load_scene(&a.scene)?;
+    let scene = super::with_spinner("loading (meshes, BVH, profile tables)", || {
+        pool.install(|| load_scene(&a.scene))
+    })?;
     let load_time = load_start.elapsed();
     for output in std::iter::once(&exr).chain(&png) {
         lucent::output::check_not_an_input(output, &scene.stats.inputs)?;

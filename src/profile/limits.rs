@@ -16,8 +16,15 @@ pub const MAX_LENGTH_MM: f64 = 1e6;
 pub const MIN_ETA: f64 = 0.25;
 pub const MAX_ETA: f64 = 4.0;
 
+/// `lo ≤ v ≤ hi`, with the bounds widened by f32's relative rounding, so that a scene's f32
+/// value written as a bound (1e-6 rounds to 9.99999997e-7) is inside.
+fn within(v: f64, lo: f64, hi: f64) -> bool {
+    let slack = f32::EPSILON as f64;
+    v.is_finite() && v >= lo * (1.0 - slack) && v <= hi * (1.0 + slack)
+}
+
 pub fn check_sigma_per_mm(v: f64) -> Result<(), String> {
-    if v.is_finite() && (0.0..=MAX_SIGMA_PER_MM).contains(&v) {
+    if within(v, 0.0, MAX_SIGMA_PER_MM) {
         Ok(())
     } else {
         Err(format!(
@@ -28,7 +35,7 @@ pub fn check_sigma_per_mm(v: f64) -> Result<(), String> {
 }
 
 pub fn check_length_mm(v: f64, what: &str) -> Result<(), String> {
-    if v.is_finite() && (MIN_LENGTH_MM..=MAX_LENGTH_MM).contains(&v) {
+    if within(v, MIN_LENGTH_MM, MAX_LENGTH_MM) {
         Ok(())
     } else {
         Err(format!(
@@ -43,7 +50,7 @@ pub fn check_thickness_mm(v: f64) -> Result<(), String> {
 }
 
 pub fn check_eta(v: f64) -> Result<(), String> {
-    if v.is_finite() && (MIN_ETA..=MAX_ETA).contains(&v) {
+    if within(v, MIN_ETA, MAX_ETA) {
         Ok(())
     } else {
         Err(format!(

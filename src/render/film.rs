@@ -180,14 +180,14 @@ impl Film {
             .map_err(|e| bad(format!("could not read it as an EXR: {e}")))?;
         let header = meta.headers.first().ok_or_else(|| bad("no layer".into()))?;
         let size = header.layer_size;
-        if let Some((w, h)) = expected {
-            if (size.width(), size.height()) != (w as usize, h as usize) {
-                return Err(bad(format!(
-                    "it is {}x{} pixels, the scene's film {w}x{h}",
-                    size.width(),
-                    size.height()
-                )));
-            }
+        if let Some((w, h)) = expected
+            && (size.width(), size.height()) != (w as usize, h as usize)
+        {
+            return Err(bad(format!(
+                "it is {}x{} pixels, the scene's film {w}x{h}",
+                size.width(),
+                size.height()
+            )));
         }
         let text = |k: &str| -> std::result::Result<String, Error> {
             match header.own_attributes.other.get(&Text::from(k)) {
@@ -226,7 +226,7 @@ impl Film {
                 .channel_data
                 .list
                 .iter()
-                .find(|c| c.name == Text::from(name))
+                .find(|c| c.name.eq(name))
                 .and_then(|c| match &c.sample_data {
                     FlatSamples::U32(v) => Some(v),
                     _ => None,

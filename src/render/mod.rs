@@ -128,6 +128,11 @@ fn tiles(width: u32, height: u32) -> Vec<Tile> {
     out
 }
 
+/// A pass's new sums per tile, its statistics, and the tiles' observers.
+type PassResult<O> = (Vec<Vec<[f64; 3]>>, RenderStats, Vec<O>);
+/// One tile's new sums, statistics and observer; None if the pass was stopped.
+type TileResult<O> = Option<(Vec<[f64; 3]>, RenderStats, O)>;
+
 /// One pass: samples `first..last` of every pixel, added to the film's sums in sample order.
 /// Returns each tile's new sums, or None if `stop` fired (nothing is then changed).
 fn render_pass<O: RayObserver + Send>(
@@ -138,9 +143,9 @@ fn render_pass<O: RayObserver + Send>(
     stop: &(dyn Fn() -> bool + Sync),
     progress: &ProgressBar,
     make_observer: &(dyn Fn() -> O + Sync),
-) -> Option<(Vec<Vec<[f64; 3]>>, RenderStats, Vec<O>)> {
+) -> Option<PassResult<O>> {
     let width = film.width;
-    let results: Vec<Option<(Vec<[f64; 3]>, RenderStats, O)>> = tiles
+    let results: Vec<TileResult<O>> = tiles
         .par_iter()
         .map(|tile| {
             let mut tracer = PathTracer::with_observer(scene, make_observer());

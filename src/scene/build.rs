@@ -37,8 +37,8 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
 /// The largest coordinate magnitude lucent's f32 geometry takes, in scene units. The
 /// watertight triangle test multiplies three sheared coordinate differences (Woop et al. 2013,
 /// the scaled t = e₀z₀ + e₁z₁ + e₂z₂), which overflows f32 (3.4e38) once coordinates pass
-/// about (3.4e38)^(1/3)/2 ≈ 3.5e12; obvhs's build already panics near 1.7e38, where a box's
-/// extent overflows. 1e12 keeps every product finite with margin.
+/// about (3.4e38)^(1/3)/2 ≈ 3.5e12; obvhs's CwBvh conversion panics from 4.3e19, where a box's
+/// half area overflows (docs/upstream/obvhs-0.4-bugs.md). 1e12 keeps every product finite.
 pub const MAX_COORDINATE: f32 = 1e12;
 
 /// Builds a scene from a validated description; relative paths resolve against the folder of
@@ -155,17 +155,17 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             }
         }
         let file = mesh_file.unwrap_or_else(|| scene_path.to_path_buf());
-        if let Some((m, v)) = mesh.largest_coordinate() {
-            if !(m <= MAX_COORDINATE) {
-                return Err(Error::input(
-                    &file,
-                    format!("object `{name}`, vertex {}", v + 1),
-                    format!(
-                        "after the object's transform a coordinate is {m:e}, beyond the {MAX_COORDINATE:e} scene units that f32 geometry can intersect without overflow"
-                    ),
-                    "scale the object or the scene down (scale_mm_per_unit keeps the physical size)",
-                ));
-            }
+        if let Some((m, v)) = mesh.largest_coordinate()
+            && !(m <= MAX_COORDINATE)
+        {
+            return Err(Error::input(
+                &file,
+                format!("object `{name}`, vertex {}", v + 1),
+                format!(
+                    "after the object's transform a coordinate is {m:e}, beyond the {MAX_COORDINATE:e} scene units that f32 geometry can intersect without overflow"
+                ),
+                "scale the object or the scene down (scale_mm_per_unit keeps the physical size)",
+            ));
         }
         stats.degenerate_triangles_skipped += mesh.remove_degenerate_triangles();
         stats.duplicate_triangles_skipped += mesh.remove_duplicate_triangles();
@@ -459,6 +459,18 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             alpha_y: alpha_y.max(1e-4),
         })
     }
+    /// A reflection-only interface with `fresnel`: a mirror where smooth, GGX otherwise (the
+    /// `ggx` material with a dielectric's Fresnel is then its specular lobe alone).
+    fn reflector(fresnel: Fresnel, alpha: f32, alpha_y: Option<f32>, correlated: bool) -> Bsdf {
+        match ggx(alpha, alpha_y) {
+            None => Bsdf::SmoothConductor(SmoothConductor { fresnel }),
+            Some(distribution) => Bsdf::GgxReflection(GgxReflection {
+                distribution,
+                fresnel,
+                correlated,
+            }),
+        }
+    }
     Some(match m {
         MaterialDesc::Lambert { albedo } => Bsdf::Lambert(Lambert {
             albedo: Rgb::from_array(*albedo),
@@ -491,33 +503,24 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
                 Some(name) => crate::bsdf::metals::metal(name)?,
                 None => (Rgb::from_array((*eta)?), Rgb::from_array((*k)?)),
             };
-            let fresnel = Fresnel::Conductor { eta, k };
-            match ggx(*alpha, *alpha_y) {
-                None => Bsdf::SmoothConductor(SmoothConductor { fresnel }),
-                Some(distribution) => Bsdf::GgxReflection(GgxReflection {
-                    distribution,
-                    fresnel,
-                    correlated: *height_correlated,
-                }),
-            }
+            reflector(
+                Fresnel::Conductor { eta, k },
+                *alpha,
+                *alpha_y,
+                *height_correlated,
+            )
         }
         MaterialDesc::Ggx {
             ior,
             alpha,
             alpha_y,
             height_correlated,
-        } => {
-            let fresnel = Fresnel::Dielectric { eta: *ior };
-            match ggx(*alpha, *alpha_y) {
-                // The specular lobe alone, smooth: a mirror with the dielectric's Fresnel.
-                None => Bsdf::SmoothConductor(SmoothConductor { fresnel }),
-                Some(distribution) => Bsdf::GgxReflection(GgxReflection {
-                    distribution,
-                    fresnel,
-                    correlated: *height_correlated,
-                }),
-            }
-        }
+        } => reflector(
+            Fresnel::Dielectric { eta: *ior },
+            *alpha,
+            *alpha_y,
+            *height_correlated,
+        ),
         MaterialDesc::OrenNayar {
             albedo,
             alpha,

@@ -24,7 +24,10 @@ impl Check<'_> {
         } else {
             Err(self.fail(
                 place,
-                format!("{} is not a finite number", show(v)),
+                format!(
+                    "{} is not a finite number (scene values are f32: beyond 3.4e38 they overflow)",
+                    show(v)
+                ),
                 "give a finite number",
             ))
         }
@@ -629,6 +632,19 @@ impl SceneDesc {
                     &place("scale"),
                     "a zero scale flattens the object".into(),
                     "give non-zero scale factors",
+                ));
+            }
+            let max = super::build::MAX_COORDINATE;
+            let outside = |v: &[f32; 3], lo: f32| v.iter().any(|x| x.abs() > max || (x.abs() < lo));
+            if outside(&o.translate, 0.0) || outside(&s, 1.0 / max) {
+                return Err(c.fail(
+                    &place("scale"),
+                    format!(
+                        "scale {s:?} or translate {:?} is beyond the {max:e} scene units (or a scale below {:e}) that f32 geometry can intersect",
+                        o.translate,
+                        1.0 / max
+                    ),
+                    "keep scale factors within [1e-12, 1e12] and translations within 1e12 (scale_mm_per_unit keeps the physical size)",
                 ));
             }
         }
