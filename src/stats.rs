@@ -146,6 +146,59 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
     }
 }
 
+/// The regularized incomplete beta function I_x(a, b), by its continued fraction (modified
+/// Lentz), on the side where it converges fast (Numerical Recipes, 3rd ed., section 6.4;
+/// Abramowitz & Stegun 26.5.8).
+pub fn incomplete_beta(a: f64, b: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let front =
+        (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp();
+    let fraction = |a: f64, b: f64, x: f64| {
+        let tiny = 1e-300;
+        let (mut c, mut d) = (1.0, 1.0 - (a + b) * x / (a + 1.0));
+        d = 1.0 / if d.abs() < tiny { tiny } else { d };
+        let mut h = d;
+        for m in 1..10_000 {
+            let m = m as f64;
+            for numerator in [
+                m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m)),
+                -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)),
+            ] {
+                d = 1.0 + numerator * d;
+                d = 1.0 / if d.abs() < tiny { tiny } else { d };
+                c = 1.0 + numerator / c;
+                if c.abs() < tiny {
+                    c = tiny;
+                }
+                h *= d * c;
+            }
+            if (d * c - 1.0).abs() < 1e-15 {
+                break;
+            }
+        }
+        h
+    };
+    if x < (a + 1.0) / (a + b + 2.0) {
+        (front * fraction(a, b, x) / a).clamp(0.0, 1.0)
+    } else {
+        (1.0 - front * fraction(b, a, 1.0 - x) / b).clamp(0.0, 1.0)
+    }
+}
+
+/// Two-sided tail probability P(|T| ≥ |t|) of Student's t with `dof` degrees of freedom:
+/// I_{ν/(ν+t²)}(ν/2, 1/2) (Abramowitz & Stegun 26.7.1 with 26.5.27).
+pub fn student_t_two_sided(t: f64, dof: f64) -> f64 {
+    if !t.is_finite() {
+        return if t.is_nan() { 1.0 } else { 0.0 };
+    }
+    incomplete_beta(0.5 * dof, 0.5, dof / (dof + t * t))
+}
+
 /// Adaptive Simpson quadrature of f over [a, b] to absolute tolerance `eps`.
 pub fn adaptive_simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, eps: f64, max_depth: u32) -> f64 {
     fn step(
@@ -279,6 +332,30 @@ mod tests {
         assert!((gamma_q(5.0, 18.307_038 / 2.0) - 0.05).abs() < 1e-6);
         assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
         assert!((ln_gamma(0.5) - PI.sqrt().ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn student_t_tails_match_tables() {
+        // Two-sided critical values from standard tables (e.g. Abramowitz & Stegun, table 26.10).
+        for (t, dof, p) in [
+            (2.228, 10.0, 0.05),
+            (3.169, 10.0, 0.01),
+            (1.960, 1e6, 0.05),
+            (12.706, 1.0, 0.05),
+            (2.0, 30.0, 0.05462),
+        ] {
+            let got = student_t_two_sided(t, dof);
+            assert!(
+                (got - p).abs() < 2e-4 * p.max(0.05) / 0.05,
+                "t = {t}, ν = {dof}: {got}"
+            );
+        }
+        assert_eq!(student_t_two_sided(0.0, 5.0), 1.0);
+        // I_x(a, b) + I_{1−x}(b, a) = 1, and I_x(1, 1) = x.
+        assert!(
+            (incomplete_beta(2.5, 4.0, 0.3) + incomplete_beta(4.0, 2.5, 0.7) - 1.0).abs() < 1e-12
+        );
+        assert!((incomplete_beta(1.0, 1.0, 0.37) - 0.37).abs() < 1e-12);
     }
 
     #[test]

@@ -3,6 +3,8 @@
 pub mod accuracy;
 pub mod bench;
 pub mod bsdf;
+pub mod compare;
+pub mod export;
 pub mod merge;
 pub mod mesh;
 pub mod profile;
@@ -32,6 +34,13 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Combine renders of disjoint sample ranges of one scene into one image.
     Merge(merge::MergeArgs),
+    /// Test whether two renders of one scene have the same expectation (exit 1 if not).
+    Compare(compare::CompareArgs),
+    /// Write the scene for another renderer (Mitsuba 3), every convention mapped.
+    Export {
+        #[command(subcommand)]
+        command: export::ExportCommand,
+    },
     /// Write a generated mesh as OBJ (the meshes lucent ships are made this way).
     Mesh(mesh::MeshArgs),
     /// Print the measured overview table of the surface models (Montes & Ureña 2012 columns).
@@ -61,7 +70,9 @@ impl Command {
         match self {
             Command::Render(a) => return render::run(a),
             Command::Merge(a) => return merge::run(a),
+            Command::Compare(a) => return compare::run(a),
             Command::Mesh(a) => mesh::run(a),
+            Command::Export { command } => export::run(command),
             Command::BsdfTable(a) => bsdf::run_table(a),
             Command::Bsdf { command } => bsdf::run(command),
             Command::Profile(a) => profile::run(a),

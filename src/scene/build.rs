@@ -592,7 +592,7 @@ fn translucent_default_ior(m: &MaterialDesc) -> f32 {
 }
 
 /// A translucent material's boundary index: the file's `ior`, or the preset's default.
-fn translucent_ior(m: &MaterialDesc) -> f32 {
+pub fn translucent_ior(m: &MaterialDesc) -> f32 {
     match m {
         MaterialDesc::Translucent { ior: Some(i), .. } => *i,
         _ => translucent_default_ior(m),
