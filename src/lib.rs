@@ -17,6 +17,7 @@ pub mod compare;
 pub mod error;
 pub mod export;
 pub mod geometry;
+pub mod harness;
 pub mod image;
 pub mod integrator;
 pub mod light;

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod bsdf;
 pub mod compare;
 pub mod export;
+pub mod harness;
 pub mod merge;
 pub mod mesh;
 pub mod profile;
@@ -36,6 +37,11 @@ pub enum Command {
     Merge(merge::MergeArgs),
     /// Test whether two renders of one scene have the same expectation (exit 1 if not).
     Compare(compare::CompareArgs),
+    /// Compare lucent with another renderer on one scene (Mitsuba 3).
+    Harness {
+        #[command(subcommand)]
+        command: harness::HarnessCommand,
+    },
     /// Write the scene for another renderer (Mitsuba 3), every convention mapped.
     Export {
         #[command(subcommand)]
@@ -71,6 +77,7 @@ impl Command {
             Command::Render(a) => return render::run(a),
             Command::Merge(a) => return merge::run(a),
             Command::Compare(a) => return compare::run(a),
+            Command::Harness { command } => return harness::run(command),
             Command::Mesh(a) => mesh::run(a),
             Command::Export { command } => export::run(command),
             Command::BsdfTable(a) => bsdf::run_table(a),

@@ -19,7 +19,7 @@
 //! | GGX Smith G, height-correlated by default | Mitsuba's is separable: exact only with `height_correlated = false`, else a warning |
 //! | `translucent`, `random-walk` | the boundary BSDF and an interior `homogeneous` medium, σt and albedo per channel in scene units (σt·`scale_mm_per_unit`), `hg` phase with the material's g |
 //! | `emitter` | an `area` emitter on the shape, black BSDF (one-sided) |
-//! | `point`, `directional`, `environment` (constant or map) | `point`, `directional`, `constant`, `envmap` |
+//! | `point`, `directional`, `environment` (constant or map) | `point`, `directional`, `constant`, `envmap` (the map replicated 8×8, since Mitsuba filters it bilinearly and lucent looks up the nearest texel) |
 //!
 //! Not expressible in Mitsuba 3 (an error naming the material or light; `approximate` exports
 //! the nearest model with a warning instead): Oren-Nayar, Cook-Torrance 1982, Schlick 1994,
@@ -359,9 +359,27 @@ impl Writer<'_> {
                 ..
             } => {
                 let name = format!("envmap-{i}.exr");
-                std::fs::copy(scene_dir.join(m), out_dir.join(&name)).map_err(|e| {
-                    Error::io(&scene_dir.join(m), "could not copy the environment map", e)
-                })?;
+                // lucent looks the map up nearest-texel, Mitsuba bilinearly: replicated k×k,
+                // Mitsuba's filter returns lucent's texel everywhere but within 1/2k texel of
+                // an edge. k = 8 unless that passes 2²⁴ texels.
+                let map = crate::image::read_exr(&scene_dir.join(m))?;
+                let mut k = 8;
+                while k > 1 && map.width * map.height * k * k > 1 << 24 {
+                    k /= 2;
+                }
+                if k < 8 {
+                    self.warnings.push(format!(
+                        "{place}: the map is replicated only {k}×{k}, so Mitsuba's bilinear filtering differs from lucent's nearest-texel lookup within 1/{} texel of each texel edge",
+                        2 * k
+                    ));
+                }
+                let mut big = crate::image::Image::new(map.width * k, map.height * k);
+                for y in 0..big.height {
+                    for x in 0..big.width {
+                        big.pixels[y * big.width + x] = map.get(x / k, y / k);
+                    }
+                }
+                crate::image::write_outputs(&big, &out_dir.join(&name), None)?;
                 // lucent looks a direction up at u = (atan2(z, x) − rotation)/2π, Mitsuba at
                 // u = atan2(x, −z)/2π in its local frame: the local frame is the world turned
                 // by rotation + 90° from +x towards +z, which is Mitsuba's rotation about +y by
