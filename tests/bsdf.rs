@@ -3,8 +3,9 @@
 
 use glam::{Vec2, Vec3};
 use lucent::Rgb;
+use lucent::bsdf::beckmann::SmithG1;
 use lucent::bsdf::fresnel::{Fresnel, dielectric_f0, fresnel_dielectric, fresnel_schlick};
-use lucent::bsdf::microfacet::{Beckmann, Gaussian, Ggx};
+use lucent::bsdf::microfacet::{Beckmann, Gaussian, Ggx, Microfacet};
 use lucent::bsdf::*;
 use lucent::math::{Measure, Sampler};
 use lucent::stats::{chi2_sphere, sidak_alpha};
@@ -18,11 +19,19 @@ fn dir(theta: f32, phi: f32) -> Vec3 {
     )
 }
 
-fn ggx(ax: f32, ay: f32) -> Ggx {
-    Ggx {
+fn ggx(ax: f32, ay: f32) -> Microfacet {
+    Microfacet::Ggx(Ggx {
         alpha_x: ax,
         alpha_y: ay,
-    }
+    })
+}
+
+fn beckmann(ax: f32, ay: f32, g1: SmithG1) -> Microfacet {
+    Microfacet::Beckmann(lucent::bsdf::beckmann::Beckmann {
+        alpha_x: ax,
+        alpha_y: ay,
+        g1,
+    })
 }
 
 /// Every sampled model, at roughness from 0.05 to 1 and indices above and below 1.
@@ -95,6 +104,38 @@ fn sampled_models() -> Vec<(String, Bsdf)> {
             format!("ggx dielectric α={alpha} η={eta:.3} correlated={correlated}"),
             Bsdf::GgxDielectric(GgxDielectric {
                 distribution: ggx(alpha, alpha),
+                eta,
+                correlated,
+            }),
+        ));
+    }
+    for (ax, ay, g1) in [
+        (0.05f32, 0.05f32, SmithG1::Exact),
+        (0.3, 0.3, SmithG1::WalterRational),
+        (1.0, 1.0, SmithG1::Exact),
+        (0.1, 0.5, SmithG1::Exact),
+    ] {
+        out.push((
+            format!("beckmann conductor α=({ax},{ay}) {g1:?}"),
+            Bsdf::GgxReflection(GgxReflection {
+                distribution: beckmann(ax, ay, g1),
+                fresnel: Fresnel::Conductor {
+                    eta: au_eta,
+                    k: au_k,
+                },
+                correlated: true,
+            }),
+        ));
+    }
+    for (alpha, eta, correlated, g1) in [
+        (0.05f32, 1.5f32, true, SmithG1::Exact),
+        (0.3, 1.0 / 1.5, false, SmithG1::WalterRational),
+        (0.6, 1.33, true, SmithG1::Exact),
+    ] {
+        out.push((
+            format!("beckmann dielectric α={alpha} η={eta:.3} correlated={correlated} {g1:?}"),
+            Bsdf::GgxDielectric(GgxDielectric {
+                distribution: beckmann(alpha, alpha, g1),
                 eta,
                 correlated,
             }),
@@ -188,6 +229,11 @@ fn chi2_cases(filter: impl Fn(&str) -> bool) {
 #[test]
 fn chi2_diffuse_models() {
     chi2_cases(|n| n.starts_with("lambert") || n.starts_with("oren"));
+}
+
+#[test]
+fn chi2_beckmann_conductor_and_dielectric() {
+    chi2_cases(|n| n.starts_with("beckmann"));
 }
 
 #[test]

@@ -132,6 +132,18 @@ fn the_random_walk_matches_mitsubas_volumetric_path_tracer() {
 }
 
 #[test]
+fn beckmann_surfaces_match_mitsubas_beckmann() {
+    let dir = tempfile::tempdir().unwrap();
+    let (run, json) = harness(
+        dir.path(),
+        &bundled("surfaces-beckmann.toml"),
+        &["--spp", "32"],
+    );
+    assert_eq!(run.code, 0, "{}\n{}", run.stdout, run.stderr);
+    assert_eq!(json["warnings"].as_array().map(Vec::len), Some(0), "{json}");
+}
+
+#[test]
 fn the_llvm_variant_renders_the_same_image() {
     let dir = tempfile::tempdir().unwrap();
     let (run, json) = harness(

@@ -1,12 +1,13 @@
-//! GGX microfacet models after Walter, Marschner, Li & Torrance 2007, "Microfacet Models for
-//! Refraction through Rough Surfaces" (EGSR): a rough reflector (any Fresnel: conductors, or
-//! a dielectric's specular reflection alone) and a rough dielectric that reflects and
-//! transmits. Smith masking separable or height-correlated, anisotropic α, and sampling of
-//! visible normals (Heitz 2018). Below α = 1e-3 both fall back to their smooth counterparts,
+//! Microfacet models after Walter, Marschner, Li & Torrance 2007, "Microfacet Models for
+//! Refraction through Rough Surfaces" (EGSR), over GGX or Beckmann ([`Microfacet`]; the names
+//! say GGX, the default): a rough reflector (any Fresnel: conductors, or a dielectric's
+//! specular reflection alone) and a rough dielectric that reflects and transmits. Smith masking
+//! separable or height-correlated, anisotropic α, and sampling of visible normals (Heitz 2018
+//! for GGX, Heitz & d'Eon 2014 for Beckmann). Below α = 1e-3 both fall back to their smooth counterparts,
 //! whose lobes f32 directions resolve reliably (as pbrt-v4's EffectivelySmooth).
 
 use super::fresnel::{Fresnel, fresnel_dielectric, refract};
-use super::microfacet::Ggx;
+use super::microfacet::Microfacet;
 use super::{BsdfSample, LobeFlags, TransportMode};
 use crate::color::Rgb;
 use crate::math::Measure;
@@ -16,14 +17,14 @@ pub const SMOOTH_ALPHA: f32 = 1e-3;
 
 #[derive(Clone, Debug)]
 pub struct GgxReflection {
-    pub distribution: Ggx,
+    pub distribution: Microfacet,
     pub fresnel: Fresnel,
     pub correlated: bool,
 }
 
 impl GgxReflection {
     pub fn is_smooth(&self) -> bool {
-        self.distribution.alpha_x.max(self.distribution.alpha_y) < SMOOTH_ALPHA
+        self.distribution.max_alpha() < SMOOTH_ALPHA
     }
 
     /// Walter 2007 eq. 20: f = F(wo·h) G D / (4 |cos θo cos θi|); wo, wi above the surface.
@@ -75,7 +76,7 @@ impl GgxReflection {
 
 #[derive(Clone, Debug)]
 pub struct GgxDielectric {
-    pub distribution: Ggx,
+    pub distribution: Microfacet,
     /// Relative index η_inside/η_outside; +z is outside.
     pub eta: f32,
     pub correlated: bool,
@@ -110,8 +111,7 @@ impl GgxDielectric {
     /// 1e-3: it then reflects under 2.5e-7 and bends rays by under 0.06°, while the rough
     /// transmission Jacobian (Walter 2007, eq. 17) would divide by (1 − 1/η)² ≈ 0.
     pub fn is_smooth(&self) -> bool {
-        self.distribution.alpha_x.max(self.distribution.alpha_y) < SMOOTH_ALPHA
-            || (self.eta - 1.0).abs() < 1e-3
+        self.distribution.max_alpha() < SMOOTH_ALPHA || (self.eta - 1.0).abs() < 1e-3
     }
 
     /// Walter 2007 eq. 20 (reflection) and eq. 21 (transmission); transmitted radiance is

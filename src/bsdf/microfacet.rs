@@ -70,6 +70,70 @@ impl Ggx {
         1.0 / (1.0 + self.lambda(w))
     }
 
+    /// Samples a visible normal for `w` (either side; the normal returned faces +z): Heitz 2018,
+    /// "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1.
+    pub fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3 {
+        let w = if w.z < 0.0 { -w } else { w };
+        let vh = Vec3::new(self.alpha_x * w.x, self.alpha_y * w.y, w.z).normalize();
+        let len2 = vh.x * vh.x + vh.y * vh.y;
+        let t1 = if len2 > 0.0 {
+            Vec3::new(-vh.y, vh.x, 0.0) / len2.sqrt()
+        } else {
+            Vec3::X
+        };
+        let t2 = vh.cross(t1);
+        let r = u.x.sqrt();
+        let phi = 2.0 * PI * u.y;
+        let p1 = r * phi.cos();
+        let s = 0.5 * (1.0 + vh.z);
+        let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * phi.sin();
+        let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
+        Vec3::new(self.alpha_x * nh.x, self.alpha_y * nh.y, nh.z.max(1e-6)).normalize()
+    }
+}
+
+/// The distributions of lucent's rough reflector and rough dielectric (Mitsuba 3 has the same
+/// two): GGX, or Beckmann with Smith's exact or Walter's rational G1. Smith's G and the density
+/// of visible normals are the same formulas for both, over their own Λ and D.
+#[derive(Clone, Copy, Debug)]
+pub enum Microfacet {
+    Ggx(Ggx),
+    Beckmann(super::beckmann::Beckmann),
+}
+
+impl From<Ggx> for Microfacet {
+    fn from(g: Ggx) -> Self {
+        Microfacet::Ggx(g)
+    }
+}
+
+impl Microfacet {
+    /// The larger of the two roughnesses (below 1e-3 a model is effectively smooth).
+    pub fn max_alpha(&self) -> f32 {
+        match self {
+            Microfacet::Ggx(g) => g.alpha_x.max(g.alpha_y),
+            Microfacet::Beckmann(b) => b.alpha_x.max(b.alpha_y),
+        }
+    }
+
+    pub fn d(&self, m: Vec3) -> f32 {
+        match self {
+            Microfacet::Ggx(g) => g.d(m),
+            Microfacet::Beckmann(b) => b.d(m),
+        }
+    }
+
+    pub fn lambda(&self, w: Vec3) -> f32 {
+        match self {
+            Microfacet::Ggx(g) => g.lambda(w),
+            Microfacet::Beckmann(b) => b.lambda(w),
+        }
+    }
+
+    pub fn g1(&self, w: Vec3) -> f32 {
+        1.0 / (1.0 + self.lambda(w))
+    }
+
     /// Shadowing-masking: height-correlated (Heitz 2014, eq. 99) or separable (eq. 98).
     pub fn g(&self, wo: Vec3, wi: Vec3, correlated: bool) -> f32 {
         if correlated {
@@ -91,25 +155,12 @@ impl Ggx {
         self.g1(w) * w_up.dot(m).max(0.0) * self.d(m) / cos
     }
 
-    /// Samples a visible normal for `w` (either side; the normal returned faces +z): Heitz 2018,
-    /// "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1.
+    /// A visible normal for `w` (either side), facing +z.
     pub fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3 {
-        let w = if w.z < 0.0 { -w } else { w };
-        let vh = Vec3::new(self.alpha_x * w.x, self.alpha_y * w.y, w.z).normalize();
-        let len2 = vh.x * vh.x + vh.y * vh.y;
-        let t1 = if len2 > 0.0 {
-            Vec3::new(-vh.y, vh.x, 0.0) / len2.sqrt()
-        } else {
-            Vec3::X
-        };
-        let t2 = vh.cross(t1);
-        let r = u.x.sqrt();
-        let phi = 2.0 * PI * u.y;
-        let p1 = r * phi.cos();
-        let s = 0.5 * (1.0 + vh.z);
-        let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * phi.sin();
-        let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
-        Vec3::new(self.alpha_x * nh.x, self.alpha_y * nh.y, nh.z.max(1e-6)).normalize()
+        match self {
+            Microfacet::Ggx(g) => g.sample_visible(w, u),
+            Microfacet::Beckmann(b) => b.sample_visible(w, u),
+        }
     }
 }
 
@@ -291,6 +342,11 @@ pub(crate) mod tests {
                 alpha_y: 0.5 * alpha + 0.2,
             };
             let beck = Beckmann { alpha };
+            let smith = super::super::beckmann::Beckmann {
+                alpha_x: alpha,
+                alpha_y: 0.5 * alpha + 0.2,
+                g1: super::super::beckmann::SmithG1::Exact,
+            };
             let gauss = Gaussian::new(alpha);
             let (nt, np) = (4000, 64);
             for (name, value) in [
@@ -305,6 +361,10 @@ pub(crate) mod tests {
                 (
                     "beckmann",
                     hemisphere_integral(|m| (beck.d(m) * m.z) as f64, nt, np),
+                ),
+                (
+                    "beckmann anisotropic",
+                    hemisphere_integral(|m| (smith.d(m) * m.z) as f64, nt, 256),
                 ),
                 (
                     "gaussian",
@@ -332,6 +392,11 @@ pub(crate) mod tests {
                     alpha_y: alpha * 0.6,
                 };
                 let beck = Beckmann { alpha };
+                let smith = super::super::beckmann::Beckmann {
+                    alpha_x: alpha,
+                    alpha_y: alpha * 0.6,
+                    g1: super::super::beckmann::SmithG1::Exact,
+                };
                 let nt = 3000;
                 let cases = [
                     (
@@ -346,6 +411,14 @@ pub(crate) mod tests {
                         "beckmann smith",
                         hemisphere_integral(
                             |m| (beck.g1(v) * v.dot(m).max(0.0) * beck.d(m)) as f64,
+                            nt,
+                            256,
+                        ),
+                    ),
+                    (
+                        "beckmann anisotropic smith",
+                        hemisphere_integral(
+                            |m| (smith.g1(v) * v.dot(m).max(0.0) * smith.d(m)) as f64,
                             nt,
                             256,
                         ),
@@ -375,20 +448,32 @@ pub(crate) mod tests {
     fn visible_normals_are_distributed_as_d_visible() {
         // The VNDF density integrates to one, and its samples' mean normal matches its
         // density's mean (a moment check; the full chi-square test runs on every BSDF).
-        let ggx = Ggx {
-            alpha_x: 0.3,
-            alpha_y: 0.7,
-        };
+        use super::super::beckmann::{Beckmann as Smith, SmithG1};
         let v = Vec3::new(0.6, 0.3, 0.74).normalize();
-        let total = hemisphere_integral(|m| ggx.d_visible(v, m) as f64, 2000, 256);
-        assert!((total - 1.0).abs() < 2e-3, "{total}");
-        let mean_x = hemisphere_integral(|m| (ggx.d_visible(v, m) * m.x) as f64, 2000, 256);
-        let mut s = crate::math::Sampler::for_pixel(1, 1);
-        let n = 400_000;
-        let sampled: f64 = (0..n)
-            .map(|_| ggx.sample_visible(v, s.next_2d()).x as f64)
-            .sum::<f64>()
-            / n as f64;
-        assert!((sampled - mean_x).abs() < 3e-3, "{sampled} vs {mean_x}");
+        for d in [
+            Microfacet::Ggx(Ggx {
+                alpha_x: 0.3,
+                alpha_y: 0.7,
+            }),
+            Microfacet::Beckmann(Smith {
+                alpha_x: 0.3,
+                alpha_y: 0.7,
+                g1: SmithG1::Exact,
+            }),
+        ] {
+            let total = hemisphere_integral(|m| d.d_visible(v, m) as f64, 2000, 256);
+            assert!((total - 1.0).abs() < 2e-3, "{d:?}: {total}");
+            let mean_x = hemisphere_integral(|m| (d.d_visible(v, m) * m.x) as f64, 2000, 256);
+            let mut s = crate::math::Sampler::for_pixel(1, 1);
+            let n = 400_000;
+            let sampled: f64 = (0..n)
+                .map(|_| d.sample_visible(v, s.next_2d()).x as f64)
+                .sum::<f64>()
+                / n as f64;
+            assert!(
+                (sampled - mean_x).abs() < 3e-3,
+                "{d:?}: {sampled} vs {mean_x}"
+            );
+        }
     }
 }

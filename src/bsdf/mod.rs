@@ -10,6 +10,7 @@
 //! - `pdf` is per unit solid angle for non-delta lobes; `eval` and `pdf` are zero for delta
 //!   lobes, which only `sample` can produce.
 
+pub mod beckmann;
 pub mod conductor;
 pub mod cook_torrance;
 pub mod dielectric;

@@ -3,7 +3,7 @@
 //! evaluations for comparison with other renderers.
 
 use super::fresnel::Fresnel;
-use super::microfacet::{Beckmann, Gaussian, Ggx};
+use super::microfacet::{self, Beckmann, Gaussian, Ggx};
 use super::*;
 use crate::color::Rgb;
 use crate::math::{Sampler, square_to_uniform_sphere};
@@ -41,7 +41,7 @@ pub struct TableRow {
 
 pub fn table_models() -> Vec<TableModel> {
     let grey = Rgb::splat(0.8);
-    let ggx = |a: f32| Ggx::isotropic(a);
+    let ggx = |a: f32| microfacet::Microfacet::Ggx(Ggx::isotropic(a));
     let (au_eta, au_k) = metals::metal("Au").expect("gold is tabulated");
     let ct = |fresnel| CookTorrance {
         diffuse: Rgb::splat(0.5),

@@ -16,6 +16,7 @@
 //! | `conductor` (named metals too) | `conductor`/`roughconductor` (GGX) with lucent's η, k as RGB |
 //! | `ggx` (dielectric Fresnel, reflection only) | `roughconductor` with η = ior, k = 0 (the same Fresnel from outside) |
 //! | `dielectric` | `dielectric`/`roughdielectric` (GGX) |
+//! | `distribution = "beckmann"` / `"beckmann-rational"` | `beckmann` (Mitsuba's G1 is Walter's rational one: the second is the exact twin) |
 //! | GGX Smith G, height-correlated by default | Mitsuba's is separable: exact only with `height_correlated = false`, else a warning |
 //! | `translucent`, `random-walk` | the boundary BSDF and an interior `homogeneous` medium, σt and albedo per channel in scene units (σt·`scale_mm_per_unit`), `hg` phase with the material's g |
 //! | `emitter` | an `area` emitter on the shape, black BSDF (one-sided) |
@@ -28,7 +29,7 @@
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
-use crate::scene::desc::{LightDesc, MaterialDesc, SceneDesc};
+use crate::scene::desc::{LightDesc, MaterialDesc, MicrofacetKind, SceneDesc};
 use glam::Vec3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -95,6 +96,7 @@ impl Writer<'_> {
     fn microfacet(
         &mut self,
         place: &str,
+        kind: MicrofacetKind,
         alpha: f32,
         alpha_y: Option<f32>,
         correlated: bool,
@@ -109,14 +111,24 @@ impl Writer<'_> {
                 "{place}: lucent's Smith G is height-correlated, Mitsuba's separable (set height_correlated = false for an exact twin)"
             ));
         }
+        let name = match kind {
+            MicrofacetKind::Ggx => "ggx",
+            MicrofacetKind::Beckmann => {
+                self.warnings.push(format!(
+                    "{place}: lucent's Beckmann uses Smith's exact G1, Mitsuba Walter's rational one (within 0.4%; distribution = \"beckmann-rational\" is an exact twin)"
+                ));
+                "beckmann"
+            }
+            MicrofacetKind::BeckmannRational => "beckmann",
+        };
         let (ax, ay) = (alpha.max(1e-4), ay.max(1e-4));
         Some(if ax == ay {
             format!(
-                "<string name=\"distribution\" value=\"ggx\"/><float name=\"alpha\" value=\"{ax:e}\"/>"
+                "<string name=\"distribution\" value=\"{name}\"/><float name=\"alpha\" value=\"{ax:e}\"/>"
             )
         } else {
             format!(
-                "<string name=\"distribution\" value=\"ggx\"/><float name=\"alpha_u\" value=\"{ax:e}\"/><float name=\"alpha_v\" value=\"{ay:e}\"/>"
+                "<string name=\"distribution\" value=\"{name}\"/><float name=\"alpha_u\" value=\"{ax:e}\"/><float name=\"alpha_v\" value=\"{ay:e}\"/>"
             )
         })
     }
@@ -124,6 +136,7 @@ impl Writer<'_> {
     fn conductor(
         &mut self,
         place: &str,
+        kind: MicrofacetKind,
         eta: [f32; 3],
         k: [f32; 3],
         alpha: f32,
@@ -135,7 +148,7 @@ impl Writer<'_> {
             rgb32(eta),
             rgb32(k)
         );
-        match self.microfacet(place, alpha, alpha_y, correlated) {
+        match self.microfacet(place, kind, alpha, alpha_y, correlated) {
             None => format!("<bsdf type=\"conductor\">{optics}</bsdf>"),
             Some(m) => format!("<bsdf type=\"roughconductor\">{m}{optics}</bsdf>"),
         }
@@ -144,6 +157,7 @@ impl Writer<'_> {
     fn dielectric(
         &mut self,
         place: &str,
+        kind: MicrofacetKind,
         ior: f32,
         alpha: f32,
         alpha_y: Option<f32>,
@@ -152,7 +166,7 @@ impl Writer<'_> {
         let iors = format!(
             "<float name=\"int_ior\" value=\"{ior:e}\"/><float name=\"ext_ior\" value=\"1.0\"/>"
         );
-        match self.microfacet(place, alpha, alpha_y, correlated) {
+        match self.microfacet(place, kind, alpha, alpha_y, correlated) {
             None if ior == 1.0 => "<bsdf type=\"null\"/>".to_string(),
             None => format!("<bsdf type=\"dielectric\">{iors}</bsdf>"),
             Some(m) => format!("<bsdf type=\"roughdielectric\">{m}{iors}</bsdf>"),
@@ -180,6 +194,7 @@ impl Writer<'_> {
                 alpha,
                 alpha_y,
                 height_correlated,
+                distribution,
             } => {
                 let (eta, k) = match metal {
                     Some(m) => {
@@ -188,15 +203,25 @@ impl Writer<'_> {
                     }
                     None => (eta.expect("validated"), k.expect("validated")),
                 };
-                self.conductor(&place, eta, k, *alpha, *alpha_y, *height_correlated)
+                self.conductor(
+                    &place,
+                    *distribution,
+                    eta,
+                    k,
+                    *alpha,
+                    *alpha_y,
+                    *height_correlated,
+                )
             }
             MaterialDesc::Ggx {
                 ior,
                 alpha,
                 alpha_y,
                 height_correlated,
+                distribution,
             } => self.conductor(
                 &place,
+                *distribution,
                 [*ior; 3],
                 [0.0; 3],
                 *alpha,
@@ -208,7 +233,15 @@ impl Writer<'_> {
                 alpha,
                 alpha_y,
                 height_correlated,
-            } => self.dielectric(&place, *ior, *alpha, *alpha_y, *height_correlated),
+                distribution,
+            } => self.dielectric(
+                &place,
+                *distribution,
+                *ior,
+                *alpha,
+                *alpha_y,
+                *height_correlated,
+            ),
             MaterialDesc::OrenNayar { albedo, .. } => {
                 self.inexpressible(&place, "Oren-Nayar", "a diffuse BSDF of the same albedo")?;
                 format!(
@@ -272,7 +305,8 @@ impl Writer<'_> {
                     ));
                 }
                 let ior = crate::scene::build::translucent_ior(m);
-                let boundary = self.dielectric(&place, ior, *alpha, None, true);
+                let boundary =
+                    self.dielectric(&place, MicrofacetKind::Ggx, ior, *alpha, None, true);
                 let l = &volume.layers[0];
                 let sigma_t: [f64; 3] = l.sigma_t_per_mm().map(|s| s * self.desc.scale_mm_per_unit);
                 let albedo: [f64; 3] = [0, 1, 2].map(|c| {

@@ -1,12 +1,13 @@
 //! Builds a renderable [`Scene`] from a parsed description: loads meshes and maps, applies
 //! transforms, makes emissive objects into area lights and builds the BVH.
 
-use super::desc::{CookTorranceKind, OrenNayarKind};
+use super::desc::{CookTorranceKind, MicrofacetKind, OrenNayarKind};
 use super::desc::{LightDesc, MaterialDesc, SceneDesc, ShapeKind};
 use super::{FilmSettings, Geometry, IntegratorSettings, LoadStats, Material, Object, Scene};
 use crate::accel::Accel;
+use crate::bsdf::beckmann::SmithG1;
 use crate::bsdf::fresnel::Fresnel;
-use crate::bsdf::microfacet::{Beckmann, Gaussian, Ggx};
+use crate::bsdf::microfacet::{Beckmann, Gaussian, Ggx, Microfacet};
 use crate::bsdf::{
     Bsdf, CookTorrance, CookTorranceD, GgxDielectric, GgxReflection, Lambert, Mirror, OrenNayar,
     OrenNayarModel, Schlick, SchlickLayer, SmoothConductor, SmoothDielectric,
@@ -448,21 +449,38 @@ fn light_selection(lights: &[Light], scene_radius: f32) -> Distribution1D {
 /// The one conversion from a (validated) material description to its BSDF; None for a
 /// material that only emits.
 pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
-    /// The rough surface's GGX distribution, or None where it is effectively smooth. As in
+    /// The rough surface's distribution, or None where it is effectively smooth. As in
     /// pbrt-v4's TrowbridgeReitzDistribution: below 1e-3 on both axes the lobe is a mirror
-    /// (GGX's D overflows long before α = 0); otherwise each axis is at least 1e-4, since an
+    /// (D overflows long before α = 0); otherwise each axis is at least 1e-4, since an
     /// anisotropic D with one axis at 0 is 0/0 everywhere.
-    fn ggx(alpha: f32, alpha_y: Option<f32>) -> Option<Ggx> {
+    fn rough(kind: MicrofacetKind, alpha: f32, alpha_y: Option<f32>) -> Option<Microfacet> {
         let alpha_y = alpha_y.unwrap_or(alpha);
-        (alpha.max(alpha_y) >= 1e-3).then(|| Ggx {
-            alpha_x: alpha.max(1e-4),
-            alpha_y: alpha_y.max(1e-4),
+        let (alpha_x, alpha_y) = (alpha.max(1e-4), alpha_y.max(1e-4));
+        (alpha.max(alpha_y) >= 1e-3).then(|| match kind {
+            MicrofacetKind::Ggx => Microfacet::Ggx(Ggx { alpha_x, alpha_y }),
+            MicrofacetKind::Beckmann | MicrofacetKind::BeckmannRational => {
+                Microfacet::Beckmann(crate::bsdf::beckmann::Beckmann {
+                    alpha_x,
+                    alpha_y,
+                    g1: if kind == MicrofacetKind::Beckmann {
+                        SmithG1::Exact
+                    } else {
+                        SmithG1::WalterRational
+                    },
+                })
+            }
         })
     }
-    /// A reflection-only interface with `fresnel`: a mirror where smooth, GGX otherwise (the
+    /// A reflection-only interface with `fresnel`: a mirror where smooth, rough otherwise (the
     /// `ggx` material with a dielectric's Fresnel is then its specular lobe alone).
-    fn reflector(fresnel: Fresnel, alpha: f32, alpha_y: Option<f32>, correlated: bool) -> Bsdf {
-        match ggx(alpha, alpha_y) {
+    fn reflector(
+        fresnel: Fresnel,
+        kind: MicrofacetKind,
+        alpha: f32,
+        alpha_y: Option<f32>,
+        correlated: bool,
+    ) -> Bsdf {
+        match rough(kind, alpha, alpha_y) {
             None => Bsdf::SmoothConductor(SmoothConductor { fresnel }),
             Some(distribution) => Bsdf::GgxReflection(GgxReflection {
                 distribution,
@@ -483,7 +501,8 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             alpha,
             alpha_y,
             height_correlated,
-        } => match ggx(*alpha, *alpha_y) {
+            distribution,
+        } => match rough(*distribution, *alpha, *alpha_y) {
             None => Bsdf::SmoothDielectric(SmoothDielectric { eta: *ior }),
             Some(distribution) => Bsdf::GgxDielectric(GgxDielectric {
                 distribution,
@@ -498,6 +517,7 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             alpha,
             alpha_y,
             height_correlated,
+            distribution,
         } => {
             let (eta, k) = match metal {
                 Some(name) => crate::bsdf::metals::metal(name)?,
@@ -505,6 +525,7 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             };
             reflector(
                 Fresnel::Conductor { eta, k },
+                *distribution,
                 *alpha,
                 *alpha_y,
                 *height_correlated,
@@ -515,8 +536,10 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             alpha,
             alpha_y,
             height_correlated,
+            distribution,
         } => reflector(
             Fresnel::Dielectric { eta: *ior },
+            *distribution,
             *alpha,
             *alpha_y,
             *height_correlated,
@@ -561,7 +584,7 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
         }),
         MaterialDesc::Translucent { ior, alpha, .. } => {
             let eta = ior.unwrap_or_else(|| translucent_default_ior(m));
-            match ggx(*alpha, None) {
+            match rough(MicrofacetKind::Ggx, *alpha, None) {
                 None => Bsdf::SmoothDielectric(SmoothDielectric { eta }),
                 Some(distribution) => Bsdf::GgxDielectric(GgxDielectric {
                     distribution,

@@ -106,6 +106,9 @@ pub enum MaterialDesc {
         alpha_y: Option<f32>,
         #[serde(default = "default_true")]
         height_correlated: bool,
+        /// The microfacet distribution (GGX by default).
+        #[serde(default)]
+        distribution: MicrofacetKind,
     },
     /// Metal with the exact conductor Fresnel: a named `metal` or explicit `eta` and `k`;
     /// smooth for alpha = 0, GGX otherwise.
@@ -122,6 +125,9 @@ pub enum MaterialDesc {
         alpha_y: Option<f32>,
         #[serde(default = "default_true")]
         height_correlated: bool,
+        /// The microfacet distribution (GGX by default).
+        #[serde(default)]
+        distribution: MicrofacetKind,
     },
     /// The GGX reflection lobe alone with a dielectric's Fresnel ("specular only").
     Ggx {
@@ -132,6 +138,9 @@ pub enum MaterialDesc {
         alpha_y: Option<f32>,
         #[serde(default = "default_true")]
         height_correlated: bool,
+        /// The microfacet distribution (GGX by default).
+        #[serde(default)]
+        distribution: MicrofacetKind,
     },
     /// Oren & Nayar 1994 with σ = alpha (radians).
     OrenNayar {
@@ -223,6 +232,17 @@ pub enum OrenNayarKind {
     Qualitative,
     #[default]
     Full,
+}
+
+/// A rough reflector's or dielectric's distribution: GGX, or Beckmann with Smith's exact G1 or
+/// with Walter et al.'s rational one (as Mitsuba 3 has it).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum MicrofacetKind {
+    #[default]
+    Ggx,
+    Beckmann,
+    BeckmannRational,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
