@@ -29,6 +29,30 @@ pub struct HarnessOptions {
     pub python: Option<PathBuf>,
     pub block: usize,
     pub alpha: f64,
+    /// Wall-time budgets for the equal-time comparison (empty: none).
+    pub seconds: Vec<f64>,
+    /// Samples per pixel of the Mitsuba reference for the equal-time comparison.
+    pub reference_spp: u32,
+}
+
+/// One renderer at one wall-time budget.
+#[derive(Clone, Debug, Serialize)]
+pub struct Timed {
+    pub spp: u32,
+    pub seconds: f64,
+    /// RMSE against the reference over its mean, the reference's own noise removed.
+    pub relative_rmse: f64,
+}
+
+/// Both renderers at one budget. `time_to_equal_error` is lucent's time to reach Mitsuba's
+/// error over Mitsuba's time (for unbiased estimators error² · time is constant): below 1,
+/// lucent gets there sooner.
+#[derive(Clone, Debug, Serialize)]
+pub struct EqualTime {
+    pub budget_seconds: f64,
+    pub lucent: Timed,
+    pub mitsuba: Timed,
+    pub time_to_equal_error: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -49,6 +73,30 @@ pub struct HarnessReport {
     pub integrator: &'static str,
     pub warnings: Vec<String>,
     pub rows: Vec<Row>,
+    /// The first method (path, or the random walk) against Mitsuba at equal wall times.
+    pub equal_time: Vec<EqualTime>,
+    pub reference_spp: u32,
+}
+
+/// Relative RMSE of `image` against the mean of a reference pair, less the reference's noise.
+fn error_against(image: &crate::image::Image, reference: &[crate::image::Image; 2]) -> f64 {
+    let (mut sq, mut noise, mut mean) = (0.0f64, 0.0f64, 0.0f64);
+    let n = (image.pixels.len() * 3) as f64;
+    for ((p, a), b) in image
+        .pixels
+        .iter()
+        .zip(&reference[0].pixels)
+        .zip(&reference[1].pixels)
+    {
+        for c in 0..3 {
+            let r = 0.5 * (a[c] as f64 + b[c] as f64);
+            sq += (p[c] as f64 - r).powi(2);
+            // The pair's mean has variance (a − b)²/4 per pixel.
+            noise += (a[c] as f64 - b[c] as f64).powi(2) / 4.0;
+            mean += r;
+        }
+    }
+    ((sq - noise).max(0.0) / n).sqrt() / (mean / n).max(1e-300)
 }
 
 /// The Python that has Mitsuba 3: `--python`, then $LUCENT_MITSUBA_PYTHON, then
@@ -166,47 +214,52 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         std::path::absolute(&script).map_err(|e| Error::io(&script, "could not resolve", e))?;
 
     let seeds = [1u64, 2];
-    let out = mitsuba_command(&python, &o.variant)
-        .arg(&script)
-        .args([
-            o.variant.as_str(),
-            "scene.xml",
-            &o.spp.to_string(),
-            "mitsuba",
-        ])
-        .args(seeds.map(|s| s.to_string()))
-        .current_dir(&export_dir)
-        .output()
-        .map_err(|e| Error::io(&python, "could not run", e))?;
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        let last = err
-            .lines()
-            .rev()
-            .find(|l| !l.trim().is_empty())
-            .unwrap_or("no message");
-        return Err(Error::input(
-            &export_dir.join("scene.xml"),
-            "Mitsuba 3 render",
-            format!("Mitsuba failed: {}", last.trim()),
-            "check the exported scene.xml (or report the exporter's mistake)",
-        ));
-    }
-    let script_out: ScriptOutput = serde_json::from_slice(&out.stdout).map_err(|e| {
-        Error::input(
-            &script,
-            "Mitsuba 3 render",
-            format!("unreadable report: {e}"),
-            SETUP,
-        )
-    })?;
-    let mitsuba_images: Vec<crate::image::Image> = script_out
-        .renders
-        .iter()
-        .map(|r| crate::image::read_exr(&export_dir.join(&r.path)))
-        .collect::<Result<_>>()?;
-    let mitsuba_seconds =
-        script_out.renders.iter().map(|r| r.seconds).sum::<f64>() / script_out.renders.len() as f64;
+    let mitsuba = |spp: u32,
+                   prefix: &str,
+                   seeds: &[u64]|
+     -> Result<(Vec<crate::image::Image>, Vec<f64>, String)> {
+        let out = mitsuba_command(&python, &o.variant)
+            .arg(&script)
+            .args([o.variant.as_str(), "scene.xml", &spp.to_string(), prefix])
+            .args(seeds.iter().map(|s| s.to_string()))
+            .current_dir(&export_dir)
+            .output()
+            .map_err(|e| Error::io(&python, "could not run", e))?;
+        if !out.status.success() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            let last = err
+                .lines()
+                .rev()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("no message");
+            return Err(Error::input(
+                &export_dir.join("scene.xml"),
+                "Mitsuba 3 render",
+                format!("Mitsuba failed: {}", last.trim()),
+                "check the exported scene.xml (or report the exporter's mistake)",
+            ));
+        }
+        let report: ScriptOutput = serde_json::from_slice(&out.stdout).map_err(|e| {
+            Error::input(
+                &script,
+                "Mitsuba 3 render",
+                format!("unreadable report: {e}"),
+                SETUP,
+            )
+        })?;
+        let images = report
+            .renders
+            .iter()
+            .map(|r| crate::image::read_exr(&export_dir.join(&r.path)))
+            .collect::<Result<Vec<_>>>()?;
+        Ok((
+            images,
+            report.renders.iter().map(|r| r.seconds).collect(),
+            report.mitsuba,
+        ))
+    };
+    let (mitsuba_images, mitsuba_times, version) = mitsuba(o.spp, "mitsuba", &seeds)?;
+    let mitsuba_seconds = mitsuba_times.iter().sum::<f64>() / mitsuba_times.len() as f64;
 
     let mut methods = vec![if translucent {
         ModelKind::RandomWalk
@@ -272,9 +325,67 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
             report,
         });
     }
+    let mut equal_time = Vec::new();
+    if !o.seconds.is_empty() {
+        let reference: [crate::image::Image; 2] = mitsuba(o.reference_spp, "reference", &[11, 12])?
+            .0
+            .try_into()
+            .map_err(|_| {
+                Error::input(
+                    scene_path,
+                    "harness",
+                    "the reference pair is incomplete",
+                    SETUP,
+                )
+            })?;
+        // Time per sample from the main renders: the second Mitsuba render (the first may
+        // include the LLVM backend's kernel compilation), lucent's mean.
+        let mitsuba_per_spp =
+            mitsuba_times.last().copied().unwrap_or(mitsuba_seconds) / o.spp as f64;
+        let lucent_per_spp = rows[0].lucent_seconds_per_render / o.spp as f64;
+        let first = if translucent {
+            ModelKind::RandomWalk
+        } else {
+            ModelKind::Dipole
+        };
+        let scene = crate::scene::build::build_scene(&with_model(&desc, first), scene_path)?;
+        for &budget in &o.seconds {
+            let spp_l = ((budget / lucent_per_spp).round() as u32).max(1);
+            let start = Instant::now();
+            let image = render(
+                &scene,
+                RenderOptions {
+                    spp: spp_l,
+                    seed: 21,
+                },
+                &indicatif::ProgressBar::hidden(),
+            )
+            .image;
+            let lucent = Timed {
+                spp: spp_l,
+                seconds: start.elapsed().as_secs_f64(),
+                relative_rmse: error_against(&image, &reference),
+            };
+            let spp_m = ((budget / mitsuba_per_spp).round() as u32).max(1);
+            let (images, times, _) = mitsuba(spp_m, "budget", &[21])?;
+            let mitsuba = Timed {
+                spp: spp_m,
+                seconds: times[0],
+                relative_rmse: error_against(&images[0], &reference),
+            };
+            let time_to_equal_error = (lucent.seconds * lucent.relative_rmse.powi(2))
+                / (mitsuba.seconds * mitsuba.relative_rmse.powi(2)).max(1e-300);
+            equal_time.push(EqualTime {
+                budget_seconds: budget,
+                lucent,
+                mitsuba,
+                time_to_equal_error,
+            });
+        }
+    }
     Ok(HarnessReport {
         scene: scene_path.display().to_string(),
-        mitsuba: script_out.mitsuba,
+        mitsuba: version,
         variant: o.variant.clone(),
         integrator: if exported.volumetric {
             "volpathmis"
@@ -283,6 +394,8 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         },
         warnings: exported.warnings,
         rows,
+        equal_time,
+        reference_spp: o.reference_spp,
     })
 }
 
@@ -314,6 +427,26 @@ pub fn to_markdown(r: &HarnessReport) -> String {
                 "REJECTED"
             }
         );
+    }
+    if !r.equal_time.is_empty() {
+        s += &format!(
+            "\nEqual wall time, {} against a Mitsuba reference of {} spp (two seeds, its noise removed):\n\n| budget | lucent spp | lucent s | lucent rel. RMSE | Mitsuba spp | Mitsuba s | Mitsuba rel. RMSE | lucent time to Mitsuba's error / Mitsuba's |\n|---|---|---|---|---|---|---|---|\n",
+            r.rows.first().map_or("", |row| row.method.as_str()),
+            r.reference_spp
+        );
+        for e in &r.equal_time {
+            s += &format!(
+                "| {:.2} s | {} | {:.2} | {:.2}% | {} | {:.2} | {:.2}% | {:.2} |\n",
+                e.budget_seconds,
+                e.lucent.spp,
+                e.lucent.seconds,
+                100.0 * e.lucent.relative_rmse,
+                e.mitsuba.spp,
+                e.mitsuba.seconds,
+                100.0 * e.mitsuba.relative_rmse,
+                e.time_to_equal_error
+            );
+        }
     }
     for w in &r.warnings {
         s += &format!("\nwarning: {w}");

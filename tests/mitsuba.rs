@@ -144,6 +144,41 @@ fn beckmann_surfaces_match_mitsubas_beckmann() {
 }
 
 #[test]
+fn equal_time_errors_fall_with_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let (run, json) = harness(
+        dir.path(),
+        &bundled("surfaces.toml"),
+        &[
+            "--spp",
+            "16",
+            "--seconds",
+            "0.1,0.4",
+            "--reference-spp",
+            "256",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}\n{}", run.stdout, run.stderr);
+    let rows = json["equal_time"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{json}");
+    for who in ["lucent", "mitsuba"] {
+        let e = |i: usize| rows[i][who]["relative_rmse"].as_f64().unwrap();
+        // Four times the samples: half the noise, well above the reference's own remainder.
+        assert!(
+            e(0) > 0.0 && e(1) < 0.8 * e(0),
+            "{who}: {} then {}",
+            e(0),
+            e(1)
+        );
+    }
+    assert!(
+        run.stdout.contains("time to Mitsuba's error"),
+        "{}",
+        run.stdout
+    );
+}
+
+#[test]
 fn the_llvm_variant_renders_the_same_image() {
     let dir = tempfile::tempdir().unwrap();
     let (run, json) = harness(

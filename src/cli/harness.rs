@@ -35,6 +35,13 @@ pub struct MitsubaArgs {
     block: u32,
     #[arg(long, default_value_t = 0.01)]
     alpha: f64,
+    /// Equal-time comparison: wall-time budgets per render, e.g. 0.5,2 (spp from the main
+    /// renders' time per sample), each renderer's error against a Mitsuba reference.
+    #[arg(long, value_delimiter = ',')]
+    seconds: Vec<f64>,
+    /// Samples per pixel of that reference.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
+    reference_spp: u32,
     #[arg(long)]
     json: bool,
 }
@@ -50,6 +57,14 @@ pub fn run(command: HarnessCommand) -> Result<ExitCode> {
             "give a level in (0, 1), e.g. 0.01",
         ));
     }
+    if a.seconds.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(Error::input(
+            Path::new("command line"),
+            "--seconds",
+            format!("{:?} is not a list of positive times", a.seconds),
+            "give budgets such as --seconds 0.5,2",
+        ));
+    }
     let options = lucent::harness::HarnessOptions {
         spp: a.spp,
         variant: a.variant.clone(),
@@ -57,6 +72,8 @@ pub fn run(command: HarnessCommand) -> Result<ExitCode> {
         python: a.python.clone(),
         block: a.block as usize,
         alpha: a.alpha,
+        seconds: a.seconds.clone(),
+        reference_spp: a.reference_spp,
     };
     let report = super::with_spinner("rendering with Mitsuba 3 and lucent", || {
         lucent::harness::run(&a.scene, &a.out, &options)

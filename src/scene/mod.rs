@@ -3,6 +3,7 @@
 
 pub mod build;
 pub mod desc;
+pub mod materials;
 pub mod validate;
 
 use crate::accel::{Accel, Hit, Ray};
