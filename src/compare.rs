@@ -85,6 +85,18 @@ fn estimate(first: &Image, second: Option<&Image>) -> Estimate {
     }
 }
 
+/// Two-sided p of a difference with standard error `stderr` and `dof` degrees of freedom; with
+/// no noise at all, equal or not.
+fn t_test(difference: f64, stderr: f64, dof: f64) -> f64 {
+    if stderr > 0.0 {
+        crate::stats::student_t_two_sided(difference / stderr, dof)
+    } else if difference == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
 /// Checks that `images` have one size; the error names every size.
 pub fn check_sizes(images: &[(&str, &Image)]) -> Result<(), String> {
     let (w, h) = (images[0].1.width, images[0].1.height);
@@ -136,6 +148,13 @@ pub fn compare(
 
     let mut channels = Vec::new();
     let (mut tests, mut smallest_p, mut smallest_at) = (0usize, 1.0f64, (0, 0, 0));
+    let mut record = |p: f64, at: (usize, usize, usize)| {
+        tests += 1;
+        if p < smallest_p {
+            smallest_p = p;
+            smallest_at = at;
+        }
+    };
     for c in 0..3 {
         let va = |i: usize| ea.mean[i][c] as f64;
         let vb = |i: usize| eb.mean[i][c] as f64;
@@ -177,20 +196,12 @@ pub fn compare(
             // A floor for colour rounding, which differs between renderers without being
             // noise: Mitsuba's RGB round trip turns a sky of 0.2 into 0.19999988.
             let var = var_a + var_b + (ROUNDING * ma.abs().max(mb.abs())).powi(2);
-            let p = if var > 0.0 {
-                // Welch–Satterthwaite degrees of freedom.
-                let nu = var * var / (var_a * var_a / dof + var_b * var_b / dof).max(1e-300);
-                crate::stats::student_t_two_sided((ma - mb) / var.sqrt(), nu.max(1.0))
-            } else if ma == mb {
-                1.0
-            } else {
-                0.0
-            };
-            tests += 1;
-            if p < smallest_p {
-                smallest_p = p;
-                smallest_at = (k % bw, k / bw, c);
-            }
+            // Welch–Satterthwaite degrees of freedom.
+            let nu = var * var / (var_a * var_a / dof + var_b * var_b / dof).max(1e-300);
+            record(
+                t_test(ma - mb, var.sqrt(), nu.max(1.0)),
+                (k % bw, k / bw, c),
+            );
         }
         let total: f64 = block_diffs.iter().map(|d| d.1).sum();
         let mean_diff = block_diffs.iter().map(|d| d.0 * d.1).sum::<f64>() / total;
@@ -203,21 +214,8 @@ pub fn compare(
         // The whole image's mean difference against the blocks' spread: a small bias over the
         // whole image shows here long before it does in any one block.
         if block_diffs.len() > 2 {
-            let p = if stderr > 0.0 {
-                crate::stats::student_t_two_sided(
-                    mean_diff / stderr,
-                    block_diffs.len() as f64 - 1.0,
-                )
-            } else if mean_diff == 0.0 {
-                1.0
-            } else {
-                0.0
-            };
-            tests += 1;
-            if p < smallest_p {
-                smallest_p = p;
-                smallest_at = (usize::MAX, usize::MAX, c);
-            }
+            let dof = block_diffs.len() as f64 - 1.0;
+            record(t_test(mean_diff, stderr, dof), (usize::MAX, usize::MAX, c));
         }
         let scale = mean_b.abs().max(1e-300);
         channels.push(ChannelReport {

@@ -127,18 +127,13 @@ pub fn find_python(explicit: Option<&Path>, variant: &str) -> Result<PathBuf> {
         .output()
         .map_err(|e| Error::io(&python, "could not run", e))?;
     if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        let last = err
-            .lines()
-            .rev()
-            .find(|l| !l.trim().is_empty())
-            .unwrap_or("no message");
+        let last = last_line(&out.stderr);
         return Err(Error::input(
             &python,
             "Mitsuba 3",
             format!(
                 "importing Mitsuba with the {variant} variant failed: {}",
-                last.trim()
+                last
             ),
             SETUP,
         ));
@@ -165,6 +160,17 @@ fn mitsuba_command(python: &Path, variant: &str) -> Command {
         }
     }
     c
+}
+
+/// The last non-empty line a failed Python process wrote (its exception).
+fn last_line(stderr: &[u8]) -> String {
+    let text = String::from_utf8_lossy(stderr);
+    text.lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("no message")
+        .trim()
+        .to_string()
 }
 
 #[derive(serde::Deserialize)]
@@ -226,16 +232,11 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
             .output()
             .map_err(|e| Error::io(&python, "could not run", e))?;
         if !out.status.success() {
-            let err = String::from_utf8_lossy(&out.stderr);
-            let last = err
-                .lines()
-                .rev()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("no message");
+            let last = last_line(&out.stderr);
             return Err(Error::input(
                 &export_dir.join("scene.xml"),
                 "Mitsuba 3 render",
-                format!("Mitsuba failed: {}", last.trim()),
+                format!("Mitsuba failed: {}", last),
                 "check the exported scene.xml (or report the exporter's mistake)",
             ));
         }

@@ -165,7 +165,8 @@ impl Microfacet {
 }
 
 /// Beckmann distribution (Beckmann & Spizzichino 1963; normalized form of Walter et al. 2007,
-/// eq. 25), with Smith's exact masking (Walter et al. 2007, eq. 27).
+/// eq. 25), with Smith's exact masking (Walter et al. 2007, eq. 26; their eq. 27, the rational
+/// approximation, is in `bsdf::beckmann`).
 #[derive(Clone, Copy, Debug)]
 pub struct Beckmann {
     pub alpha: f32,
