@@ -1,0 +1,156 @@
+//! Probe-sampled subsurface scattering: at a translucent boundary the path reflects, or
+//! enters and leaves again at an exit point chosen among the crossings of a probe chord the
+//! BSSRDF proposes (traced through the BVH here), through the normalized Fresnel exit lobe.
+
+use super::path::*;
+use crate::accel::Ray;
+use crate::bsdf::{LobeFlags, TransportMode};
+use crate::bssrdf::Subsurface;
+use crate::color::Rgb;
+use crate::math::{Frame, Sampler, cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+use crate::scene::SurfaceHit;
+use glam::Vec3;
+
+impl<'a, O: RayObserver> PathTracer<'a, O> {
+    /// A translucent surface: the boundary reflects (as any surface), or transmits into the
+    /// medium, whose light leaves again at an exit point found by probe sampling.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn scatter_translucent(
+        &mut self,
+        si: &SurfaceHit,
+        wo_world: Vec3,
+        boundary: Option<&crate::bsdf::Bsdf>,
+        ss: &Subsurface,
+        beta: &mut Rgb,
+        l: &mut Rgb,
+        sampler: &mut Sampler,
+    ) -> Option<Continuation> {
+        let boundary = boundary?;
+        let (frame, flipped, inside) = match enter(si, wo_world, boundary, beta, sampler, false)? {
+            Entry::Reflected(c) => return Some(c),
+            Entry::Entered {
+                frame,
+                flipped,
+                inside,
+            } => (frame, flipped, inside),
+        };
+        let outward = |n: Vec3| if flipped { -n } else { n };
+
+        // The light that crosses the object without scattering (what makes an object much
+        // smaller than a mean free path look clear rather than dark): trace the refracted ray
+        // to the far side; pass through with probability e^{−σt′ℓ} averaged over channels,
+        // else diffuse, each branch weighted by its own per-channel fraction.
+        let inner = si.spawn_ray(inside);
+        let far_hit = self.trace(&inner);
+        let length = far_hit.map_or(f32::INFINITY, |h| h.t);
+        if let Some(single) = &ss.single {
+            let added = self.single_scattering(si, inside, length, ss, single, sampler);
+            *l += *beta * added;
+        }
+        let pass = ss.unscattered(length);
+        let p_pass = ((pass[0] + pass[1] + pass[2]) / 3.0) as f32;
+        if p_pass > 0.0 && sampler.next_1d() < p_pass {
+            let far = self.scene.surface(&far_hit?);
+            if far.object != si.object {
+                return None;
+            }
+            *beta *= Rgb::new(pass[0] as f32, pass[1] as f32, pass[2] as f32) / p_pass;
+            let far_frame = Frame::from_normal(outward(far.ns));
+            let out = boundary.sample(
+                far_frame.to_local(-inside),
+                sampler.next_1d(),
+                sampler.next_2d(),
+                TransportMode::Importance,
+            )?;
+            if !out.lobe.contains(LobeFlags::TRANSMISSION) {
+                return None; // reflected back inside: left to the diffuse branch's share
+            }
+            *beta *= out.weight();
+            let dir = far_frame.to_world(out.wi_local);
+            return Some(Continuation {
+                ray: far.spawn_ray(dir),
+                pdf: out.pdf,
+                delta: out.is_delta(),
+                eta_scale: 1.0,
+            });
+        }
+        if p_pass > 0.0 {
+            *beta *= Rgb::new(
+                (1.0 - pass[0]) as f32,
+                (1.0 - pass[1]) as f32,
+                (1.0 - pass[2]) as f32,
+            ) / (1.0 - p_pass);
+        } else {
+            sampler.next_1d();
+        }
+
+        // Probe for an exit point: the chord the material proposes, traced here.
+        let probe = ss.propose(
+            si.p,
+            &frame,
+            sampler.next_1d(),
+            sampler.next_1d(),
+            sampler.next_1d(),
+        )?;
+        self.stats.probe_rays += 1;
+        let chord = Ray::new(probe.origin, probe.dir, probe.length);
+        let object = si.object;
+        let geometry = &self.scene.geometry;
+        let mut hits = std::mem::take(&mut self.probe_hits);
+        self.scene.accel.all_hits(
+            &chord,
+            |t| geometry.shading[t as usize].object == object,
+            &mut hits,
+        );
+        let chosen = if hits.is_empty() {
+            None
+        } else {
+            Some(hits[((sampler.next_1d() * hits.len() as f32) as usize).min(hits.len() - 1)])
+        };
+        let count = hits.len();
+        self.probe_hits = hits;
+        let exit = self.scene.surface(&chosen?);
+        self.stats.exits_found += 1;
+        let n_out = outward(exit.ns);
+        let ng_out = outward(exit.ng);
+        let pdf = ss.pdf_mm2(si.p, &frame, exit.p, ng_out, count);
+        let sp = ss.profile_rgb(si.p, frame.n, exit.p, n_out);
+        if !(pdf > 0.0) {
+            return None;
+        }
+        let weight = Rgb::new(
+            (sp[0] / pdf) as f32,
+            (sp[1] / pdf) as f32,
+            (sp[2] / pdf) as f32,
+        );
+        if !weight.is_valid_radiance() {
+            return None;
+        }
+        *beta *= weight;
+
+        // Leave through the exit lobe Sw: direct light, then a cosine-sampled continuation.
+        let exit_frame = Frame::from_normal(n_out);
+        let direct = self.direct_light(
+            &exit,
+            sampler,
+            |wi| {
+                let cos = wi.dot(n_out);
+                ((wi.dot(ng_out) > 0.0) && cos > 0.0).then(|| Rgb::splat(ss.exit_lobe(cos) * cos))
+            },
+            |wi| cosine_hemisphere_pdf(wi.dot(n_out)),
+        );
+        *l += *beta * direct;
+        let wi_local = square_to_cosine_hemisphere(sampler.next_2d());
+        let wi = exit_frame.to_world(wi_local);
+        if wi.dot(ng_out) <= 0.0 || wi_local.z <= 0.0 {
+            return None;
+        }
+        *beta *= ss.exit_weight(wi_local.z);
+        Some(Continuation {
+            ray: exit.spawn_ray(wi),
+            pdf: cosine_hemisphere_pdf(wi_local.z),
+            delta: false,
+            eta_scale: 1.0,
+        })
+    }
+}

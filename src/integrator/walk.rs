@@ -1,0 +1,251 @@
+//! The volumetric random walk inside a mesh: the brute-force reference of every subsurface
+//! approximation.
+
+use super::path::*;
+use crate::accel::{Hit, Ray};
+use crate::bsdf::{LobeFlags, TransportMode};
+use crate::color::Rgb;
+use crate::math::{Frame, Sampler};
+use crate::scene::SurfaceHit;
+use glam::Vec3;
+
+impl<'a, O: RayObserver> PathTracer<'a, O> {
+    /// The brute-force reference: a volumetric random walk inside the object. One hero
+    /// channel, chosen per walk, draws every free path; each channel c is then weighted by the
+    /// balance heuristic over the channels at the level of the whole walk,
+    /// f_c(walk) / ((1/3)Σ_k p_k(walk)), p_k the density the walk would have had with k as
+    /// hero (hero wavelength sampling, Wilkie et al. 2014, "Hero Wavelength Spectral
+    /// Sampling", EGSR; pbrt-v4 section 14.2.2 tracks the same ratios). No channel is biased,
+    /// and the weights stay below 3·(the channel's own analog weight) however many steps the
+    /// walk takes; weighting each step by the per-step mixture instead is also unbiased, but
+    /// its product over thousands of steps has a variance that grows exponentially (seen as
+    /// fireflies in marble). The walk scatters by Henyey-Greenstein, meets the real boundary found with the BVH, where the
+    /// boundary BSDF reflects it back or lets it out (a rough boundary also connects to the
+    /// lights there), and ends only by Russian roulette.
+    pub(super) fn scatter_volume(
+        &mut self,
+        si: &SurfaceHit,
+        wo_world: Vec3,
+        boundary: Option<&crate::bsdf::Bsdf>,
+        volume: &crate::bssrdf::Volume,
+        beta: &mut Rgb,
+        l: &mut Rgb,
+        sampler: &mut Sampler,
+    ) -> Option<Continuation> {
+        let boundary = boundary?;
+        if self.scene.geometry.triangle_interface[si.triangle as usize] != 0 {
+            // A layer interface met from outside the object (an offset surface that pokes
+            // through a concave mesh): it is not a boundary, so the path passes it.
+            return Some(Continuation {
+                ray: si.spawn_ray(-wo_world),
+                pdf: 0.0,
+                delta: true,
+                eta_scale: 1.0,
+            });
+        }
+        let (flipped, inside) = match enter(si, wo_world, boundary, beta, sampler, true)? {
+            Entry::Reflected(c) => return Some(c),
+            Entry::Entered {
+                flipped, inside, ..
+            } => (flipped, inside),
+        };
+        let outward = |n: Vec3| if flipped { -n } else { n };
+        let mm = volume.scale_mm_per_unit;
+        // The layer the walk is in (0 just under the surface).
+        let mut k = 0usize;
+        let mut sigma_t = volume.layers[0].sigma_t_per_mm();
+        let hero = ((sampler.next_1d() * 3.0) as usize).min(2);
+        // f_c / p_hero and p_k / p_hero of the walk so far, rescaled together (their ratio is
+        // what counts); the walk's throughput is beta_in·f_c / mean(r).
+        let mut f = [1.0f64; 3];
+        let mut r = [1.0f64; 3];
+        let mut beta_in = *beta;
+        let throughput = |f: &[f64; 3], r: &[f64; 3]| {
+            let mean = (r[0] + r[1] + r[2]) / 3.0;
+            Rgb::new(
+                (f[0] / mean) as f32,
+                (f[1] / mean) as f32,
+                (f[2] / mean) as f32,
+            )
+        };
+        let rescale = |f: &mut [f64; 3], r: &mut [f64; 3]| {
+            let s = r[0].max(r[1]).max(r[2]);
+            if s > 0.0 && s.is_finite() {
+                for c in 0..3 {
+                    f[c] /= s;
+                    r[c] /= s;
+                }
+            }
+        };
+        let mut dir = inside;
+        // Segments start exactly on the wall (skipping its own triangle) or at a scattering
+        // point, never at an offset origin: free paths are measured from where light is.
+        let mut ray = Ray::new(si.p, dir, f32::INFINITY);
+        let mut skip = si.triangle;
+        // The wall ahead of the segment the current scattering point was placed on.
+        let mut last_wall: Option<Hit> = None;
+        // For a segment that starts on a wall: the conservatively offset origin, tried if the
+        // exact start finds nothing (near an edge, rounding can put the start outside the
+        // neighbouring facet's plane).
+        let mut retry_from = Some(si.offset_origin(dir));
+        let mut steps = 0u64;
+        loop {
+            let hit = match (self.trace_skipping(&ray, skip), last_wall) {
+                (Some(h), _) => h,
+                // Inside a closed mesh every ray meets a wall. None from a scattering point
+                // means rounding put it a hair beyond the wall its segment was heading for
+                // (a free path of 0.1 µm is a few hundred ulps of the coordinates): the walk
+                // is on that wall. Heading back in, it goes on from there; else it meets the
+                // wall at distance 0.
+                (None, Some(w)) => {
+                    let wall = self.scene.surface(&w);
+                    let interface = self.scene.geometry.triangle_interface[w.triangle as usize];
+                    last_wall = None;
+                    if interface == 0 && dir.dot(outward(wall.ng)) < 0.0 {
+                        ray = Ray::new(wall.p, dir, f32::INFINITY);
+                        skip = w.triangle;
+                        retry_from = Some(wall.offset_origin(dir));
+                        continue;
+                    }
+                    Hit { t: 0.0, ..w }
+                }
+                (None, None) => {
+                    if let Some(origin) = retry_from.take() {
+                        ray = Ray::new(origin, dir, f32::INFINITY);
+                        skip = u32::MAX;
+                        continue;
+                    }
+                    self.stats.walks_escaped += 1;
+                    return None;
+                }
+            };
+            retry_from = None;
+            let dist_mm = hit.t as f64 * mm;
+            let t_mm = -(1.0 - sampler.next_1d() as f64).ln() / sigma_t[hero];
+            let sh = sigma_t[hero];
+            if t_mm < dist_mm {
+                // A scattering event inside: the hero's density σt,h e^{−σt,h t} divides both
+                // the channels' σs,c e^{−σt,c t} and their densities, as exponent differences
+                // so that neither under- nor overflows alone.
+                for c in 0..3 {
+                    let e = (-(sigma_t[c] - sh) * t_mm).exp();
+                    f[c] *= volume.layers[k].sigma_s_per_mm[c] / sh * e;
+                    r[c] *= sigma_t[c] / sh * e;
+                }
+                rescale(&mut f, &mut r);
+                *beta = beta_in * throughput(&f, &r);
+                self.stats.walk_steps += 1;
+                steps += 1;
+                if steps > crate::reference::random_walk::MAX_WALK_STEPS {
+                    self.stats.walks_cut += 1;
+                    return None;
+                }
+                let rr = beta.max_component();
+                if rr < 1.0 {
+                    if sampler.next_1d() >= rr {
+                        return None;
+                    }
+                    beta_in /= rr;
+                    *beta /= rr;
+                }
+                if !beta.is_valid_radiance() {
+                    return None;
+                }
+                let x = ray.origin + ray.dir * (t_mm / mm) as f32;
+                let cos = crate::reference::random_walk::sample_hg_cos(
+                    volume.layers[k].g,
+                    sampler.next_1d() as f64,
+                ) as f32;
+                let phi = 2.0 * std::f32::consts::PI * sampler.next_1d();
+                let f = Frame::from_normal(dir);
+                let sin = (1.0 - cos * cos).max(0.0).sqrt();
+                dir = f
+                    .to_world(Vec3::new(sin * phi.cos(), sin * phi.sin(), cos))
+                    .normalize();
+                ray = Ray::new(x, dir, f32::INFINITY);
+                skip = u32::MAX;
+                last_wall = Some(hit);
+                continue;
+            }
+            // The boundary: weight by the probability of getting there without a collision.
+            // The probability of flying that far, e^{−σt d}, likewise over the hero's.
+            for c in 0..3 {
+                let e = (-(sigma_t[c] - sh) * dist_mm).exp();
+                f[c] *= e;
+                r[c] *= e;
+            }
+            rescale(&mut f, &mut r);
+            *beta = beta_in * throughput(&f, &r);
+            let wall = self.scene.surface(&hit);
+            if wall.object != si.object {
+                return None; // another object inside this one: not simulated
+            }
+            let interface = self.scene.geometry.triangle_interface[hit.triangle as usize] as usize;
+            if interface != 0 {
+                // Between layers interface − 1 (on the side its normal faces) and interface:
+                // index-matched, so the walk goes straight on, in the layer it enters, with a
+                // fresh free path (exact: flights are memoryless).
+                k = if dir.dot(outward(wall.ng)) < 0.0 {
+                    interface
+                } else {
+                    interface - 1
+                };
+                k = k.min(volume.layers.len() - 1);
+                sigma_t = volume.layers[k].sigma_t_per_mm();
+                ray = Ray::new(wall.p, dir, f32::INFINITY);
+                skip = hit.triangle;
+                last_wall = None;
+                retry_from = Some(wall.offset_origin(dir));
+                continue;
+            }
+            // The walk meets the mesh as it is, facets and all: the geometric normal, so that a
+            // reflection always turns back into the solid (a shading normal can send a grazing
+            // total internal reflection out through the facet it came from).
+            let ng_out = outward(wall.ng);
+            let wall_frame = Frame::from_normal(ng_out);
+            let wo_local = wall_frame.to_local(-dir);
+            if boundary.flags().has_non_delta() {
+                // Next-event estimation through a rough boundary: the wall is an ordinary
+                // surface vertex whose transmission lobe sees the lights outside, weighted by
+                // the power heuristic against the boundary sample below (which, if it leaves,
+                // carries its pdf to the emitter it meets). A smooth boundary has no such
+                // connection: its refraction is a delta lobe.
+                let direct = self.direct_light(
+                    &wall,
+                    sampler,
+                    |wi| {
+                        let wi_local = wall_frame.to_local(wi);
+                        (wi.dot(ng_out) > 0.0 && wi_local.z > 0.0).then(|| {
+                            boundary.eval(wo_local, wi_local, TransportMode::Importance)
+                                * wi_local.z
+                        })
+                    },
+                    |wi| boundary.pdf(wo_local, wall_frame.to_local(wi)),
+                );
+                *l += *beta * direct;
+            }
+            let out = boundary.sample(
+                wo_local,
+                sampler.next_1d(),
+                sampler.next_2d(),
+                TransportMode::Importance,
+            )?;
+            beta_in *= out.weight();
+            *beta = beta_in * throughput(&f, &r);
+            let next_dir = wall_frame.to_world(out.wi_local);
+            if out.lobe.contains(LobeFlags::TRANSMISSION) {
+                return Some(Continuation {
+                    ray: wall.spawn_ray(next_dir),
+                    pdf: out.pdf,
+                    delta: out.is_delta(),
+                    eta_scale: 1.0,
+                });
+            }
+            dir = next_dir;
+            ray = Ray::new(wall.p, dir, f32::INFINITY);
+            skip = wall.triangle;
+            last_wall = None;
+            retry_from = Some(wall.offset_origin(dir));
+        }
+    }
+}
