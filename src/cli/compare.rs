@@ -67,14 +67,7 @@ pub fn compare_files(
 }
 
 pub fn run(a: CompareArgs) -> Result<ExitCode> {
-    if !(a.alpha > 0.0 && a.alpha < 1.0) {
-        return Err(Error::input(
-            Path::new("command line"),
-            "--alpha",
-            format!("{} is not a significance level", a.alpha),
-            "give a level in (0, 1), e.g. 0.01",
-        ));
-    }
+    super::check_significance(a.alpha)?;
     if let Some(dir) = &a.out {
         lucent::output::check_folder_destination(dir)?;
     }

@@ -49,14 +49,7 @@ pub struct MitsubaArgs {
 /// Exit 1 when any row's test rejects "same expectation".
 pub fn run(command: HarnessCommand) -> Result<ExitCode> {
     let HarnessCommand::Mitsuba(a) = command;
-    if !(a.alpha > 0.0 && a.alpha < 1.0) {
-        return Err(Error::input(
-            Path::new("command line"),
-            "--alpha",
-            format!("{} is not a significance level", a.alpha),
-            "give a level in (0, 1), e.g. 0.01",
-        ));
-    }
+    super::check_significance(a.alpha)?;
     if a.seconds.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
         return Err(Error::input(
             Path::new("command line"),

@@ -152,3 +152,16 @@ pub fn with_spinner<T>(what: &str, work: impl FnOnce() -> T) -> T {
     bar.finish_and_clear();
     out
 }
+
+/// `--alpha` of the statistical tests: a significance level in (0, 1).
+pub fn check_significance(alpha: f64) -> Result<()> {
+    if alpha > 0.0 && alpha < 1.0 {
+        return Ok(());
+    }
+    Err(Error::input(
+        Path::new("command line"),
+        "--alpha",
+        format!("{alpha} is not a significance level"),
+        "give a level in (0, 1), e.g. 0.01",
+    ))
+}
