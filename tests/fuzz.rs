@@ -42,6 +42,11 @@ const NUMBERS: &[&str] = &[
 ];
 const STRINGS: &[&str] = &[
     "",
+    "beckmann",
+    "beckmann-rational",
+    "gaussian",
+    "dielectric",
+    "conductor",
     "single",
     "random-walk",
     "layered",
