@@ -276,13 +276,21 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         );
     }
     let mut rows = Vec::new();
-    for model in methods {
+    // The first method's scene is the exported one (the random walk, or the surface scene as
+    // it is): built once, for the export, this row and the equal-time renders.
+    for (i, model) in methods.into_iter().enumerate() {
         let method = if translucent {
             model.name().to_string()
         } else {
             "path".to_string()
         };
-        let scene = crate::scene::build::build_scene(&with_model(&desc, model), scene_path)?;
+        let other;
+        let scene = if i == 0 {
+            &scene
+        } else {
+            other = crate::scene::build::build_scene(&with_model(&desc, model), scene_path)?;
+            &other
+        };
         let mut images = Vec::new();
         let start = Instant::now();
         for seed in seeds {
@@ -344,12 +352,6 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         let mitsuba_per_spp =
             mitsuba_times.last().copied().unwrap_or(mitsuba_seconds) / o.spp as f64;
         let lucent_per_spp = rows[0].lucent_seconds_per_render / o.spp as f64;
-        let first = if translucent {
-            ModelKind::RandomWalk
-        } else {
-            ModelKind::Dipole
-        };
-        let scene = crate::scene::build::build_scene(&with_model(&desc, first), scene_path)?;
         for &budget in &o.seconds {
             let spp_l = ((budget / lucent_per_spp).round() as u32).max(1);
             let start = Instant::now();

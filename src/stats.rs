@@ -337,6 +337,7 @@ mod tests {
     #[test]
     fn student_t_tails_match_tables() {
         // Two-sided critical values from standard tables (e.g. Abramowitz & Stegun, table 26.10).
+        // The tables give t to three decimals, which moves p by under 1e-4 at these points.
         for (t, dof, p) in [
             (2.228, 10.0, 0.05),
             (3.169, 10.0, 0.01),
@@ -345,10 +346,7 @@ mod tests {
             (2.0, 30.0, 0.05462),
         ] {
             let got = student_t_two_sided(t, dof);
-            assert!(
-                (got - p).abs() < 2e-4 * p.max(0.05) / 0.05,
-                "t = {t}, ν = {dof}: {got}"
-            );
+            assert!((got - p).abs() < 2e-4, "t = {t}, ν = {dof}: {got}");
         }
         assert_eq!(student_t_two_sided(0.0, 5.0), 1.0);
         // I_x(a, b) + I_{1−x}(b, a) = 1, and I_x(1, 1) = x.

@@ -48,6 +48,38 @@ fn harness(dir: &Path, scene: &Path, extra: &[&str]) -> (Run, serde_json::Value)
     (run, json)
 }
 
+/// Renders `scene` (in `dir`) with lucent at two seeds and compares the pair with the Mitsuba
+/// pair that a harness run into `dir/h` left: the run of `lucent compare --json`.
+fn lucent_against_harness_mitsuba(dir: &Path, scene: &str, spp: &str) -> Run {
+    let stem = scene.trim_end_matches(".toml");
+    for seed in ["1", "2"] {
+        let out = format!("{stem}-{seed}.exr");
+        let args = [
+            "render", scene, "-o", &out, "--spp", spp, "--seed", seed, "--no-png",
+        ];
+        let r = lucent_in(dir, &args, LIMIT);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let m = |s: &str| {
+        dir.join(format!("h/mitsuba/mitsuba-{s}.exr"))
+            .to_str()
+            .unwrap()
+            .to_string()
+    };
+    let (a1, a2) = (format!("{stem}-1.exr"), format!("{stem}-2.exr"));
+    let args = [
+        "compare",
+        &a1,
+        &m("1"),
+        "--a2",
+        &a2,
+        "--b2",
+        &m("2"),
+        "--json",
+    ];
+    lucent_in(dir, &args, LIMIT)
+}
+
 fn bundled(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes/harness")
@@ -61,7 +93,10 @@ fn surfaces_match_mitsuba_and_a_five_percent_albedo_change_does_not() {
     assert_eq!(run.code, 0, "{}\n{}", run.stdout, run.stderr);
     let row = &json["rows"][0];
     assert_eq!(row["report"]["same_expectation"], true, "{}", run.stdout);
-    // The means agree to within a few standard errors (their own, per channel).
+    // The means agree to within five standard errors (their own, per channel), plus 0.1% for
+    // what the renderers do differently by design: lucent drops a path where shading and
+    // geometric normals disagree on reflection vs transmission, Mitsuba keeps it (measured
+    // at 256 spp: −0.12% ± 0.07%).
     for c in row["report"]["channels"].as_array().unwrap() {
         let (d, e) = (
             c["relative_difference"].as_f64().unwrap(),
@@ -79,42 +114,7 @@ fn surfaces_match_mitsuba_and_a_five_percent_albedo_change_does_not() {
     let scene = dir.path().join("changed.toml");
     std::fs::write(&scene, changed).unwrap();
     // Mitsuba's renders of the original (left by the harness) against lucent's of the copy.
-    let h = dir.path().join("h");
-    for seed in ["1", "2"] {
-        let out = format!("changed-{seed}.exr");
-        let r = lucent_in(
-            dir.path(),
-            &[
-                "render",
-                "changed.toml",
-                "-o",
-                &out,
-                "--spp",
-                "32",
-                "--seed",
-                seed,
-                "--no-png",
-            ],
-            LIMIT,
-        );
-        assert_eq!(r.code, 0, "{}", r.stderr);
-    }
-    let m1 = h.join("mitsuba/mitsuba-1.exr");
-    let m2 = h.join("mitsuba/mitsuba-2.exr");
-    let run = lucent_in(
-        dir.path(),
-        &[
-            "compare",
-            "changed-1.exr",
-            m1.to_str().unwrap(),
-            "--a2",
-            "changed-2.exr",
-            "--b2",
-            m2.to_str().unwrap(),
-            "--json",
-        ],
-        LIMIT,
-    );
+    let run = lucent_against_harness_mitsuba(dir.path(), "changed.toml", "32");
     assert_eq!(run.code, 1, "a 5% albedo change passed: {}", run.stdout);
     let report: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(report["same_expectation"], false);
@@ -321,42 +321,6 @@ fn an_environment_map_is_oriented_as_in_lucent() {
     let (run, json) = harness(dir.path(), &dir.path().join("env.toml"), &["--spp", "32"]);
     assert_eq!(run.code, 0, "{}\n{}", run.stdout, run.stderr);
     assert_eq!(json["rows"][0]["report"]["same_expectation"], true);
-    for seed in ["1", "2"] {
-        let out = format!("unturned-{seed}.exr");
-        let r = lucent_in(
-            dir.path(),
-            &[
-                "render",
-                "unturned.toml",
-                "-o",
-                &out,
-                "--seed",
-                seed,
-                "--no-png",
-            ],
-            LIMIT,
-        );
-        assert_eq!(r.code, 0, "{}", r.stderr);
-    }
-    let m = |s: &str| {
-        dir.path()
-            .join(format!("h/mitsuba/mitsuba-{s}.exr"))
-            .to_str()
-            .unwrap()
-            .to_string()
-    };
-    let run = lucent_in(
-        dir.path(),
-        &[
-            "compare",
-            "unturned-1.exr",
-            &m("1"),
-            "--a2",
-            "unturned-2.exr",
-            "--b2",
-            &m("2"),
-        ],
-        LIMIT,
-    );
+    let run = lucent_against_harness_mitsuba(dir.path(), "unturned.toml", "32");
     assert_eq!(run.code, 1, "an unturned map matched: {}", run.stdout);
 }

@@ -211,6 +211,8 @@ impl Film {
         let seed = number("lucent.seed")?;
         let scene = u64::from_str_radix(&text("lucent.scene")?, 16)
             .map_err(|_| bad("the attribute `lucent.scene` is not hexadecimal".into()))?;
+        // The reader's nine 4-byte channels (36), the film's f64 sums (24), and the mean
+        // image a render or merge then makes from them (12), rounded up.
         crate::image::check_pixel_budget(path, size.width(), size.height(), 96)?;
         let image = read()
             .no_deep_data()
