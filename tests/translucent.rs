@@ -332,3 +332,96 @@ fn probe_estimator_is_finite_and_non_negative_over_a_curved_mesh() {
     }
     assert!(found > 10_000, "{found} exits");
 }
+
+/// A block of forward-scattering medium behind a smooth boundary of index `eta`, under a
+/// directional light `theta_deg` off the normal, seen straight down.
+fn refracting_single_scatter_scene(eta: f64, theta_deg: f64) -> String {
+    let (s, c) = theta_deg.to_radians().sin_cos();
+    format!(
+        r#"
+scale_mm_per_unit = 1.0
+[camera]
+position = [0.0, 300.0, 0.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov_deg = 2.0
+[film]
+width = 16
+height = 16
+spp = 64
+[integrator]
+max_depth = 4
+[materials.medium]
+type = "translucent"
+ior = {eta}
+sigma_a = [0.2, 0.4, 0.8]
+sigma_s_prime = [0.6, 0.6, 0.6]
+g = 0.4
+single_scattering = true
+[[objects]]
+shape = "box"
+material = "medium"
+translate = [0.0, -100.0, 0.0]
+scale = [400.0, 200.0, 400.0]
+[[lights]]
+type = "directional"
+direction = [{}, {}, 0.0]
+irradiance = [2.0, 2.0, 2.0]
+"#,
+        s, -c
+    )
+}
+
+#[test]
+fn single_scattering_through_a_refracting_boundary_matches_the_exact_slab_integral() {
+    // View along the normal (μc = μ′c = 1), light at μl outside, μ′l after refraction. Light
+    // scattered once at depth z, summed over z (Hanrahan & Krueger 1993; Jensen et al. 2001,
+    // eq. 9 with the refracted distance z/μ′l), leaves with
+    //   L₁ = T(μc)·T(μl)·σs·p(−ω′l·ωc)·E·μl / (η²·σt·(μ′l + μ′c)),
+    // the η² being radiance's loss on leaving the denser medium. Diffusion adds
+    // T(μc)·R·Sw(μl)·μl·E from the separable BSSRDF.
+    let dir = tempfile::tempdir().unwrap();
+    for eta in [1.5, 1.33] {
+        for theta_deg in [0.0f64, 50.0] {
+            let scene = scene_from(dir.path(), &refracting_single_scatter_scene(eta, theta_deg));
+            let ss = scene
+                .materials
+                .iter()
+                .find_map(|m| m.subsurface.as_ref())
+                .unwrap();
+            let single = ss.single.expect("single scattering is on");
+            let fresnel = lucent::profile::boundary::fresnel_inside;
+            let mu_l = theta_deg.to_radians().cos();
+            let mu_l_in = (1.0 - (1.0 - mu_l * mu_l) / (eta * eta)).sqrt();
+            // Transmission from outside equals transmission from inside at the refracted angle.
+            let (t_c, t_l) = (1.0 - fresnel(1.0, eta), 1.0 - fresnel(mu_l_in, eta));
+            // Propagation directions: in along −ω′l, out along +z; their cosine is −μ′l.
+            let cos_phase = -mu_l_in;
+            let e = 2.0;
+            let expected: [f64; 3] = [0, 1, 2].map(|c| {
+                let (sigma_s, sigma_t, g) = single[c];
+                let p = lucent::profile::single::henyey_greenstein(cos_phase, g);
+                let l1 =
+                    t_c * t_l * sigma_s * p * e * mu_l / (eta * eta * sigma_t * (mu_l_in + 1.0));
+                let diffusion = t_c
+                    * ss.total_reflectance().to_array()[c] as f64
+                    * ss.exit_lobe(mu_l as f32) as f64
+                    * mu_l
+                    * e;
+                l1 + diffusion
+            });
+            let pixels: Vec<_> = (2..14)
+                .flat_map(|y| (2..14).map(move |x| (x, y, expected, 0.0)))
+                .collect();
+            assert_matches(
+                &scene,
+                256,
+                &pixels,
+                // The expectation uses the material's own R and Sw, so what remains is the
+                // 0.1% of the profile beyond the probe radius and the block's finite size.
+                0.005,
+                &format!("single scattering at η = {eta}, light {theta_deg}° off the normal"),
+            );
+        }
+    }
+}
