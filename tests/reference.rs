@@ -427,3 +427,81 @@ radiance = [1.0, 1.0, 1.0]
         );
     }
 }
+
+#[test]
+fn diffusion_plus_single_scattering_is_the_walks_total() {
+    // With single scattering on, a profile is reduced to the multiple-scattering part, so
+    // that its total plus the once-scattered light is the medium's total: checked against
+    // the planar walk (an independent Monte Carlo solution) at three indices, for the
+    // half-space models and, through a 1 mm slab, for the multipole's R and T. The walk's
+    // own once-scattered tally checks the single-scattering total the split subtracts.
+    use lucent::profile::split::{rendered_apart, slab_totals};
+    use lucent::profile::{Coefficients, ModelKind, ProfileSpec};
+    let walks = 200_000;
+    for eta in [1.0, 1.33, 1.5] {
+        let c = Coefficients {
+            sigma_a: 0.1,
+            sigma_s: 2.0,
+            g: 0.3,
+            eta,
+        };
+        for thickness_mm in [f64::INFINITY, 1.0] {
+            let medium = SlabMedium {
+                sigma_a: c.sigma_a,
+                sigma_s: c.sigma_s,
+                g: c.g,
+                eta_top: eta,
+                eta_bottom: eta,
+                thickness_mm,
+            };
+            let tally = simulate(&medium, walks, 23, 0.1, 10);
+            let entered = 1.0 - tally.specular;
+            let (r, r_err) = tally.reflectance();
+            let (t, t_err) = tally.transmittance();
+            let (r, r_err, t, t_err) = (r / entered, r_err / entered, t / entered, t_err / entered);
+            let (r1, _) = slab_totals(&c, thickness_mm, eta);
+            let walk_r1 = tally.single_reflectance() / entered;
+            // The once-scattered tally is a part of the reflected weight: its error is below
+            // the whole's; 2e-4 is the adding-doubling's convergence at 16 nodes.
+            assert!(
+                (walk_r1 - r1).abs() < 4.0 * r_err + 2e-4,
+                "η = {eta}, d = {thickness_mm}: walk R₁ {walk_r1}, closed form {r1}"
+            );
+            let mut spec = ProfileSpec::homogeneous([c; 3]);
+            let models: &[ModelKind] = if thickness_mm.is_finite() {
+                spec.thickness_mm = Some(thickness_mm);
+                &[ModelKind::Multipole]
+            } else {
+                &[
+                    ModelKind::Dipole,
+                    ModelKind::BetterDipole,
+                    ModelKind::Burley,
+                ]
+            };
+            for &kind in models {
+                let profile = spec
+                    .build(kind)
+                    .unwrap()
+                    .multiple_scattering_only(&spec, kind);
+                let ch = &profile.channels[0];
+                let apart = rendered_apart(&spec, kind)[0];
+                let total_r = ch.total_reflectance() + apart.0;
+                let total_t = ch.total_transmittance() + apart.1;
+                assert!(
+                    (total_r - r).abs() < 4.0 * r_err + 2e-4,
+                    "{kind:?}, η = {eta}, d = {thickness_mm}: diffusion + single R {total_r}, walk {r} ± {r_err}"
+                );
+                if thickness_mm.is_finite() {
+                    assert!(
+                        (total_t - t).abs() < 4.0 * t_err + 2e-4,
+                        "{kind:?}, η = {eta}: diffusion + single T {total_t}, walk {t} ± {t_err}"
+                    );
+                }
+                eprintln!(
+                    "{kind:?} η = {eta} d = {thickness_mm}: R {total_r:.5} vs walk {r:.5} ± {r_err:.5}; model alone {:.5}; R1 {r1:.5} (walk {walk_r1:.5})",
+                    ch.model.total_reflectance()
+                );
+            }
+        }
+    }
+}

@@ -19,6 +19,7 @@ pub mod multipole;
 pub mod presets;
 pub mod report;
 pub mod single;
+pub mod split;
 
 pub use boundary::FdrMethod;
 
@@ -343,6 +344,10 @@ impl RadialTable {
 pub struct ChannelProfile {
     pub model: Model,
     pub table: RadialTable,
+    /// Factors on R and T, 1 but for the multiple-scattering part of a profile
+    /// (`split::Profile::multiple_scattering_only`); the table's sampling density is unchanged.
+    pub reflectance_scale: f64,
+    pub transmittance_scale: f64,
 }
 
 impl ChannelProfile {
@@ -350,28 +355,34 @@ impl ChannelProfile {
         let total = model.total_reflectance();
         let scale = model.length_scale_mm();
         let table = RadialTable::new(&|r| model.reflectance(r), total, scale);
-        ChannelProfile { model, table }
+        ChannelProfile {
+            model,
+            table,
+            reflectance_scale: 1.0,
+            transmittance_scale: 1.0,
+        }
     }
 
     /// R(r) per mm²: the closed form for the dipoles and normalized diffusion, the set-up table
     /// for models whose evaluation is a sum over many terms (multipole pairs, Gaussians) or
     /// was tabulated anyway (layered, single scattering).
     pub fn reflectance(&self, r_mm: f64) -> f64 {
-        match self.model {
-            Model::Dipole(_) | Model::BetterDipole(_) | Model::Burley(_) => {
-                self.model.reflectance(r_mm)
+        self.reflectance_scale
+            * match self.model {
+                Model::Dipole(_) | Model::BetterDipole(_) | Model::Burley(_) => {
+                    self.model.reflectance(r_mm)
+                }
+                _ => self.table.value(r_mm),
             }
-            _ => self.table.value(r_mm),
-        }
     }
     pub fn transmittance(&self, r_mm: f64) -> f64 {
-        self.model.transmittance(r_mm)
+        self.transmittance_scale * self.model.transmittance(r_mm)
     }
     pub fn total_reflectance(&self) -> f64 {
-        self.model.total_reflectance()
+        self.reflectance_scale * self.model.total_reflectance()
     }
     pub fn total_transmittance(&self) -> f64 {
-        self.model.total_transmittance()
+        self.transmittance_scale * self.model.total_transmittance()
     }
     /// Draws a radius with density ∝ 2πr R(r) (from explicit `u` in [0, 1)).
     pub fn sample_radius(&self, u: f64) -> Option<RadiusSample> {

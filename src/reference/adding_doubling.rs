@@ -273,41 +273,52 @@ fn slab_layer(grid: &Grid, albedo: f64, tau: f64, dtau_max: f64) -> Layer {
     layer
 }
 
-/// One solution at a given starting thickness: the slab between its two Fresnel interfaces,
-/// combined by the adding equations (Prahl 1995, section 5.5).
-fn solve(slab: &AdSlab, grid: &Grid, dtau_max: f64) -> AdResult {
-    let mu = &grid.mu;
+/// One homogeneous layer of a stack, in optical units.
+#[derive(Clone, Copy, Debug)]
+pub struct AdLayer {
+    pub albedo: f64,
+    /// σt·d (`f64::INFINITY` for a semi-infinite last layer).
+    pub optical_thickness: f64,
+    pub g: f64,
+}
+
+/// One solution at a given starting thickness: the layers between the two Fresnel
+/// interfaces (index-matched to each other), combined by the adding equations (Prahl 1995,
+/// section 5.5) from the bottom up.
+fn solve(
+    layers: &[AdLayer],
+    eta_top: f64,
+    eta_bottom: f64,
+    grids: &[Grid],
+    dtau_max: f64,
+) -> AdResult {
+    let mu = &grids[0].mu;
     let n = mu.len();
     let beam = n - 1;
-    let layer = slab_layer(grid, slab.albedo, slab.optical_thickness, dtau_max);
-    let f_top: Vec<f64> = mu
-        .iter()
-        .map(|&m| fresnel_inside(m, slab.eta_top))
-        .collect();
-    let f_bottom: Vec<f64> = mu
-        .iter()
-        .map(|&m| fresnel_inside(m, slab.eta_bottom))
-        .collect();
+    let f_top: Vec<f64> = mu.iter().map(|&m| fresnel_inside(m, eta_top)).collect();
+    let f_bottom: Vec<f64> = mu.iter().map(|&m| fresnel_inside(m, eta_bottom)).collect();
     let r_top = Mat::diagonal(&f_top);
-    let r_bottom = Mat::diagonal(&f_bottom);
-    // The slab with its bottom interface, seen from inside the top: reflection, and
-    // transmission out through the bottom.
-    let down = layer.r.mul(&r_bottom).solve_one_minus(&layer.t);
-    let r_sb = layer.r.add(&layer.t.mul(&r_bottom).mul(&down));
-    // Flux leaving the bottom per unit down-going flux in node k at the top.
-    let t_out: Vec<f64> = (0..n)
-        .map(|k| {
-            (0..n)
-                .map(|i| (1.0 - f_bottom[i]) * down.at(i, k))
-                .sum::<f64>()
-        })
-        .collect();
+    // What lies below the current top, seen from above: its reflection, and the flux leaving
+    // the bottom per unit down-going flux in each node. First the bottom interface alone.
+    let mut r_below = Mat::diagonal(&f_bottom);
+    let mut t_out: Vec<f64> = f_bottom.iter().map(|f| 1.0 - f).collect();
+    for (l, grid) in layers.iter().zip(grids).rev() {
+        let layer = slab_layer(grid, l.albedo, l.optical_thickness, dtau_max);
+        // Down-going flux at the layer's bottom per unit entering its top, with every
+        // reflection between the layer and what is below.
+        let down = layer.r.mul(&r_below).solve_one_minus(&layer.t);
+        let r_new = layer.r.add(&layer.t.mul(&r_below).mul(&down));
+        t_out = (0..n)
+            .map(|k| (0..n).map(|i| t_out[i] * down.at(i, k)).sum::<f64>())
+            .collect();
+        r_below = r_new;
+    }
     // The beam enters through the top with 1 − F(1), then bounces between the top interface
-    // and the rest: up-going flux u = (I − R_sb R_top)⁻¹ R_sb s.
-    let specular = fresnel_inside(1.0, 1.0 / slab.eta_top);
+    // and the rest: up-going flux u = (I − R_below R_top)⁻¹ R_below s.
+    let specular = fresnel_inside(1.0, 1.0 / eta_top);
     let mut s = Mat::zeros(n);
     s.a[beam * n] = 1.0 - specular;
-    let u = r_sb.mul(&r_top).solve_one_minus(&r_sb.mul(&s));
+    let u = r_below.mul(&r_top).solve_one_minus(&r_below.mul(&s));
     let reflectance: f64 = (0..n).map(|i| (1.0 - f_top[i]) * u.at(i, 0)).sum();
     // Down-going flux at the top: the beam plus what the top interface reflects back.
     let d = s.add(&r_top.mul(&u));
@@ -320,14 +331,40 @@ fn solve(slab: &AdSlab, grid: &Grid, dtau_max: f64) -> AdResult {
 }
 
 /// Total reflectance and transmittance of `slab` for a collimated beam at normal incidence.
-/// The thin-layer start is first order in its thickness, so the result is extrapolated from
-/// two starting thicknesses (Richardson): 2·x(Δτ/2) − x(Δτ).
 pub fn normal_incidence(slab: &AdSlab, per_interval: usize) -> AdResult {
-    let grid = grid(slab, per_interval);
-    let mu_min = grid.mu.iter().copied().fold(1.0, f64::min);
+    let layer = AdLayer {
+        albedo: slab.albedo,
+        optical_thickness: slab.optical_thickness,
+        g: slab.g,
+    };
+    stack_normal_incidence(&[layer], slab.eta_top, slab.eta_bottom, per_interval)
+}
+
+/// Total reflectance and transmittance of a stack of index-matched layers (top first) between
+/// interfaces of relative index `eta_top` and `eta_bottom`, for a collimated beam at normal
+/// incidence. The thin-layer start is first order in its thickness, so the result is
+/// extrapolated from two starting thicknesses (Richardson): 2·x(Δτ/2) − x(Δτ).
+pub fn stack_normal_incidence(
+    layers: &[AdLayer],
+    eta_top: f64,
+    eta_bottom: f64,
+    per_interval: usize,
+) -> AdResult {
+    let probe = AdSlab {
+        albedo: 0.0,
+        optical_thickness: 1.0,
+        g: 0.0,
+        eta_top,
+        eta_bottom,
+    };
+    let grids: Vec<Grid> = layers
+        .iter()
+        .map(|l| grid(&AdSlab { g: l.g, ..probe }, per_interval))
+        .collect();
+    let mu_min = grids[0].mu.iter().copied().fold(1.0, f64::min);
     let dtau = 1e-4 * mu_min;
-    let coarse = solve(slab, &grid, dtau);
-    let fine = solve(slab, &grid, dtau / 2.0);
+    let coarse = solve(layers, eta_top, eta_bottom, &grids, dtau);
+    let fine = solve(layers, eta_top, eta_bottom, &grids, dtau / 2.0);
     AdResult {
         specular: fine.specular,
         reflectance: 2.0 * fine.reflectance - coarse.reflectance,
@@ -398,6 +435,31 @@ mod tests {
             (v2.specular + v2.reflectance - 0.2600).abs() < 1e-4,
             "{v2:?}"
         );
+    }
+
+    #[test]
+    fn a_slab_cut_into_layers_is_the_same_slab() {
+        // Adding two halves (and a half-space under a slab of its own medium) must give what
+        // doubling gives for the whole: two routes through the adding equations.
+        let half = AdLayer {
+            albedo: 0.95,
+            optical_thickness: 1.0,
+            g: 0.6,
+        };
+        let whole = normal_incidence(&slab(0.95, 2.0, 0.6, 1.4), 12);
+        let cut = stack_normal_incidence(&[half, half], 1.4, 1.4, 12);
+        assert!(
+            (whole.reflectance - cut.reflectance).abs() < 1e-7,
+            "{whole:?} {cut:?}"
+        );
+        assert!((whole.transmittance - cut.transmittance).abs() < 1e-7);
+        let deep = AdLayer {
+            optical_thickness: f64::INFINITY,
+            ..half
+        };
+        let a = normal_incidence(&slab(0.95, f64::INFINITY, 0.6, 1.4), 12);
+        let b = stack_normal_incidence(&[half, deep], 1.4, 1.0, 12);
+        assert!((a.reflectance - b.reflectance).abs() < 1e-7, "{a:?} {b:?}");
     }
 
     #[test]

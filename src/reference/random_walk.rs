@@ -37,6 +37,9 @@ pub struct WalkTally {
     pub longest_walk: u64,
     /// Walks cut at [`MAX_WALK_STEPS`] (their weight is lost: a bias of at most their share).
     pub truncated: u64,
+    /// The part of `reflected` that scattered exactly once and left without an internal
+    /// reflection after it: Jensen et al. 2001's single-scattering term.
+    pub single_reflected: f64,
     /// Radial histogram of reflected weight, bins of `bin_mm`.
     pub radial: Vec<f64>,
     pub bin_mm: f64,
@@ -50,6 +53,10 @@ impl WalkTally {
     }
     pub fn transmittance(&self) -> (f64, f64) {
         mean_and_error(self.transmitted, self.transmitted_sq, self.walks)
+    }
+    /// The once-scattered share of the reflectance, per incident beam.
+    pub fn single_reflectance(&self) -> f64 {
+        self.single_reflected / self.walks.max(1) as f64
     }
 }
 
@@ -142,6 +149,9 @@ pub fn simulate_stack(
         let mut weight = t_in;
         let mut steps = 0u64;
         let mut k = 0usize;
+        // Scattering events so far, and whether a boundary reflected the walk since the last.
+        let mut scatterings = 0u32;
+        let mut reflected_since = false;
         loop {
             steps += 1;
             if steps > MAX_WALK_STEPS {
@@ -179,9 +189,13 @@ pub fn simulate_stack(
                 let eta = if upwards { eta_top } else { eta_bottom };
                 if rnd() < fresnel_inside(cos, eta) {
                     dir.z = -dir.z; // internal reflection
+                    reflected_since = true;
                     continue;
                 }
                 if upwards {
+                    if scatterings == 1 && !reflected_since {
+                        tally.single_reflected += weight;
+                    }
                     tally.reflected += weight;
                     tally.reflected_sq += weight * weight;
                     let r = (pos.x * pos.x + pos.y * pos.y).sqrt();
@@ -197,6 +211,8 @@ pub fn simulate_stack(
             }
             pos = next;
             weight *= layer.sigma_s / sigma_t;
+            scatterings = scatterings.saturating_add(1);
+            reflected_since = false;
             // Russian roulette below 1/10 of the entering weight: survivors are reweighted, so
             // the expectation is unchanged however long the walk.
             if weight < 0.1 * t_in {

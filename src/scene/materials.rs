@@ -306,7 +306,11 @@ pub fn subsurface_from_desc(
         None => ProfileSpec::skin(),
     };
     spec.thickness_mm = thickness_mm.map(|t| t as f64);
-    let profile = spec.build(*model)?;
+    let mut profile = spec.build(*model)?;
+    if *single_scattering {
+        // The renderer adds single scattering itself: the profile keeps the rest.
+        profile = profile.multiple_scattering_only(&spec, *model);
+    }
     let top = spec.top();
     let mut ss = crate::bssrdf::Subsurface::new(
         profile,
