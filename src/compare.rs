@@ -269,14 +269,19 @@ pub fn difference_image(a: &Image, a2: Option<&Image>, b: &Image, b2: Option<&Im
             })
             .sum::<f64>()
             / 3.0;
-        let t = z.clamp(-1.0, 1.0) as f32;
-        *px = if t >= 0.0 {
-            Rgb::new(1.0, 1.0 - t, 1.0 - t)
-        } else {
-            Rgb::new(1.0 + t, 1.0 + t, 1.0)
-        };
+        *px = diverging(z as f32);
     }
     out
+}
+
+/// A diverging colour map for t in [−1, 1] (clamped): blue at −1, white at 0, red at 1.
+pub fn diverging(t: f32) -> Rgb {
+    let t = t.clamp(-1.0, 1.0);
+    if t >= 0.0 {
+        Rgb::new(1.0, 1.0 - t, 1.0 - t)
+    } else {
+        Rgb::new(1.0 + t, 1.0 + t, 1.0)
+    }
 }
 
 pub fn to_markdown(r: &Report) -> String {

@@ -38,6 +38,11 @@ pub struct Subsurface {
     pub sigma_t_prime_per_mm: [f64; 3],
     /// (σs, σt, g) per channel in mm⁻¹ for the single-scattering term, when it is on.
     pub single: Option<[(f64, f64, f64); 3]>,
+    /// What the profile's total is kept on (`integrator::reach`).
+    pub normalization: crate::scene::desc::Normalization,
+    /// The medium per channel in mm⁻¹, when it is homogeneous (for the object's calibration
+    /// walks; a layer stack has none).
+    pub medium_per_mm: Option<[crate::profile::Coefficients; 3]>,
 }
 
 /// A segment for the integrator to trace, all of whose crossings with the object are
@@ -68,6 +73,8 @@ impl Subsurface {
             slab,
             sigma_t_prime_per_mm,
             single: None,
+            normalization: crate::scene::desc::Normalization::Object,
+            medium_per_mm: None,
         }
     }
 

@@ -34,6 +34,11 @@ pub struct AccuracyArgs {
     /// mode: every applicable model, each with and without single scattering, and the walk).
     #[arg(long = "model", value_enum)]
     models: Vec<ModelKind>,
+    /// Scene mode: what every diffusion profile's total is kept on, instead of each
+    /// material's own `normalization` (object: calibrated by walks inside the object;
+    /// surface: the half-space total over the object's surface; half-space: as derived).
+    #[arg(long, value_enum)]
+    normalization: Option<lucent::scene::desc::Normalization>,
     /// Walks per channel.
     #[arg(long, default_value_t = 200_000)]
     walks: u64,
@@ -101,6 +106,7 @@ fn run_scene(scene_path: &Path, a: &AccuracyArgs) -> Result<()> {
         },
         methods,
         seed: 7,
+        normalization: a.normalization,
     };
     // The reference's two halves, then two renders per method and budget.
     let renders = 2 + 2 * options.budgets.len() * options.methods.len();
@@ -127,6 +133,14 @@ fn run_scene(scene_path: &Path, a: &AccuracyArgs) -> Result<()> {
         &serde_json::to_string_pretty(&report).expect("numbers serialize"),
     )?;
     write_text_atomic(&out_dir.join("accuracy.svg"), &svg)?;
+    let mut staged = Vec::new();
+    for (method, image) in &report.difference_images {
+        let png = out_dir.join(format!("difference-{}.png", file_stem(method)));
+        staged.push(lucent::output::Staged::new(&png, |t| {
+            lucent::image::encode_png(image, 0.0, t)
+        })?);
+    }
+    lucent::output::commit(staged)?;
     out!("{}", markdown.trim_end());
     let points = || report.curves.iter().flat_map(|c| c.points.iter());
     let samples: u64 = points().map(|p| 2 * p.samples).sum::<u64>()
@@ -140,9 +154,16 @@ fn run_scene(scene_path: &Path, a: &AccuracyArgs) -> Result<()> {
         samples,
         rays,
         rays as f64 / seconds / 1e6,
-        out_dir.join("accuracy.{md,json,svg}").display()
+        out_dir
+            .join("accuracy.{md,json,svg} and difference-*.png")
+            .display()
     );
     Ok(())
+}
+
+/// A method's name as a file name: "better-dipole + single" → "better-dipole-single".
+fn file_stem(method: &str) -> String {
+    method.replace(" + ", "-").replace(' ', "-")
 }
 
 fn run_profile(a: &AccuracyArgs) -> Result<()> {

@@ -137,6 +137,9 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         lucent::render::memory_estimate_bytes(width, height),
     )?;
     out!("{}", scene.plan.summary());
+    for line in lucent::integrator::reach::summary(&scene) {
+        out!("{line}");
+    }
     for w in &scene.stats.warnings {
         eprintln!("lucent: warning: {w}");
     }

@@ -1,6 +1,7 @@
 //! Light transport algorithms.
 
 pub mod path;
+pub mod reach;
 mod single;
 mod subsurface;
 mod walk;

@@ -118,10 +118,15 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         if !(pdf > 0.0) {
             return None;
         }
+        // The profile's total kept on this object's surface (`reach`), at the point the
+        // light enters.
+        let factor = self.scene.reach[exit.object as usize]
+            .as_ref()
+            .map_or([1.0; 3], |r| r.weight(exit.p, si.p, ss.scale_mm_per_unit));
         let weight = Rgb::new(
-            (sp[0] / pdf) as f32,
-            (sp[1] / pdf) as f32,
-            (sp[2] / pdf) as f32,
+            (sp[0] / pdf) as f32 * factor[0],
+            (sp[1] / pdf) as f32 * factor[1],
+            (sp[2] / pdf) as f32 * factor[2],
         );
         if !weight.is_valid_radiance() {
             return None;

@@ -42,6 +42,8 @@ pub struct WalkTally {
     pub single_reflected: f64,
     /// Radial histogram of reflected weight, bins of `bin_mm`.
     pub radial: Vec<f64>,
+    /// The part of `radial` that is `single_reflected`.
+    pub radial_single: Vec<f64>,
     pub bin_mm: f64,
 }
 
@@ -77,7 +79,7 @@ pub fn sample_hg_cos(g: f64, u: f64) -> f64 {
 }
 
 /// Turns `dir` by polar angle acos(`cos`) and azimuth φ.
-fn scatter(dir: DVec3, cos: f64, phi: f64) -> DVec3 {
+pub fn scatter(dir: DVec3, cos: f64, phi: f64) -> DVec3 {
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
     let a = if dir.x.abs() > 0.9 {
         DVec3::Y
@@ -110,6 +112,33 @@ pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize)
     simulate_stack(&[layer], m.eta_top, m.eta_bottom, walks, seed, bin_mm, bins)
 }
 
+/// As `simulate`, but a walk that goes deeper or farther out than `extent_mm` ends there:
+/// only what leaves within `extent_mm` of the entry point is tallied, and it rarely comes back
+/// from beyond (the tally near the edge is low by what it would have brought).
+pub fn simulate_within(
+    m: &SlabMedium,
+    walks: u64,
+    seed: u64,
+    bin_mm: f64,
+    bins: usize,
+    extent_mm: f64,
+) -> WalkTally {
+    let layer = StackLayer {
+        sigma_a: m.sigma_a,
+        sigma_s: m.sigma_s,
+        g: m.g,
+        thickness_mm: m.thickness_mm,
+    };
+    walk_stack(
+        &[layer],
+        (m.eta_top, m.eta_bottom),
+        walks,
+        seed,
+        (bin_mm, bins),
+        extent_mm,
+    )
+}
+
 /// The walk through a stack of index-matched layers, top first, between boundaries of
 /// relative index `eta_top` and `eta_bottom`. At an internal interface the flight stops and a
 /// new one is drawn in the next layer: free paths are memoryless, so this is exact.
@@ -127,6 +156,24 @@ pub fn simulate_stack(
     bin_mm: f64,
     bins: usize,
 ) -> WalkTally {
+    walk_stack(
+        layers,
+        (eta_top, eta_bottom),
+        walks,
+        seed,
+        (bin_mm, bins),
+        f64::INFINITY,
+    )
+}
+
+fn walk_stack(
+    layers: &[StackLayer],
+    (eta_top, eta_bottom): (f64, f64),
+    walks: u64,
+    seed: u64,
+    (bin_mm, bins): (f64, usize),
+    extent_mm: f64,
+) -> WalkTally {
     // Depth of each layer's top, and of the stack's bottom last.
     let mut tops = vec![0.0];
     for l in layers {
@@ -138,6 +185,7 @@ pub fn simulate_stack(
         walks,
         specular: 1.0 - t_in,
         radial: vec![0.0; bins],
+        radial_single: vec![0.0; bins],
         bin_mm,
         ..Default::default()
     };
@@ -193,7 +241,8 @@ pub fn simulate_stack(
                     continue;
                 }
                 if upwards {
-                    if scatterings == 1 && !reflected_since {
+                    let single = scatterings == 1 && !reflected_since;
+                    if single {
                         tally.single_reflected += weight;
                     }
                     tally.reflected += weight;
@@ -202,6 +251,9 @@ pub fn simulate_stack(
                     let bin = (r / bin_mm) as usize;
                     if bin < bins {
                         tally.radial[bin] += weight;
+                        if single {
+                            tally.radial_single[bin] += weight;
+                        }
                     }
                 } else {
                     tally.transmitted += weight;
@@ -210,6 +262,9 @@ pub fn simulate_stack(
                 break;
             }
             pos = next;
+            if pos.z > extent_mm || pos.x.abs() > extent_mm || pos.y.abs() > extent_mm {
+                break;
+            }
             weight *= layer.sigma_s / sigma_t;
             scatterings = scatterings.saturating_add(1);
             reflected_since = false;

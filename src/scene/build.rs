@@ -372,7 +372,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
         desc.film.width,
         desc.film.height,
     );
-    Ok(Scene {
+    let mut scene = Scene {
         plan,
         camera,
         film: FilmSettings {
@@ -397,8 +397,15 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
         light_distribution,
         environment,
         stats,
-    })
+        reach: Vec::new(),
+    };
+    // Measured with the BVH the renderer uses, so only once the scene is whole.
+    scene.reach = crate::integrator::reach::build(&scene, REACH_SEED);
+    Ok(scene)
 }
+
+/// The reach tables' random streams: fixed, so a scene builds the same tables every time.
+const REACH_SEED: u64 = 0x7eac_4000;
 
 fn load_environment_map(path: &Path) -> Result<EnvironmentMap> {
     let image = crate::image::read_exr(path)?;

@@ -199,6 +199,10 @@ pub enum MaterialDesc {
         /// Add Jensen et al. 2001's single-scattering term, computed in the scene.
         #[serde(default)]
         single_scattering: bool,
+        /// What a diffusion profile's total is kept on: the object's own surface, or the
+        /// half-space it was derived for.
+        #[serde(default)]
+        normalization: Normalization,
         /// A stack of layers, top first (model = "layered"); the last may omit its thickness
         /// to be semi-infinite. Replaces preset and coefficients.
         #[serde(default)]
@@ -284,6 +288,21 @@ pub enum ShapeKind {
     Sphere,
     Quad,
     Box,
+}
+
+/// What a diffusion profile's total is kept on (`integrator::reach`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Normalization {
+    /// Kept on the object's surface and calibrated by distance against random walks inside
+    /// the object (homogeneous media; a layer stack is kept on its surface only).
+    #[default]
+    Object,
+    /// The light entering at a point leaves, summed over the object's surface, with the
+    /// profile's half-space total.
+    Surface,
+    /// The profile as derived: on finite objects the part beyond their surface is lost.
+    HalfSpace,
 }
 
 /// Uniform (one number) or per-axis (three numbers) scale.

@@ -291,6 +291,7 @@ pub fn subsurface_from_desc(
         thickness_mm,
         layers,
         single_scattering,
+        normalization,
         ..
     } = m
     else {
@@ -321,6 +322,10 @@ pub fn subsurface_from_desc(
     );
     if *single_scattering {
         ss.single = Some(top.map(|c| (c.sigma_s, c.sigma_t(), c.g)));
+    }
+    ss.normalization = *normalization;
+    if let crate::profile::Medium::Homogeneous(c) = &spec.medium {
+        ss.medium_per_mm = Some(*c);
     }
     Ok(Some(ss))
 }

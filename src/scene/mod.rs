@@ -184,6 +184,8 @@ pub struct Scene {
     pub light_distribution: Option<Distribution1D>,
     pub environment: Option<u32>,
     pub stats: LoadStats,
+    /// Per object, the probe-sampled profile's renormalization to the object's surface.
+    pub reach: Vec<Option<crate::integrator::reach::ReachTable>>,
 }
 
 impl Scene {

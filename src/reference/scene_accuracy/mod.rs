@@ -91,6 +91,8 @@ pub struct AccuracyOptions {
     pub budgets: Budgets,
     pub methods: Vec<Method>,
     pub seed: u64,
+    /// Every diffusion material's normalization, instead of the scene's own.
+    pub normalization: Option<crate::scene::desc::Normalization>,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -118,6 +120,8 @@ pub struct MethodCurve {
     /// The first budget whose error is within 25% of the floor (where it stops improving);
     /// None while noise still dominates at every budget.
     pub stops_improving_at_spp: Option<u32>,
+    /// Where the bias lies, at the largest budget.
+    pub detail: Option<MethodDetail>,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -149,21 +153,37 @@ pub struct AccuracyReport {
     /// Methods that do not apply to this scene, with the reason.
     pub skipped: Vec<(String, String)>,
     pub crossovers: Vec<Crossover>,
+    /// The normalization every diffusion material was switched to, if any.
+    pub normalization: Option<String>,
+    /// Object pixels per region of the lighting.
+    pub region_pixels: Vec<(Region, usize)>,
+    /// Per method, its relative difference from the walk at the largest budget in false
+    /// colour (`regions::difference_image`).
+    #[serde(skip)]
+    pub difference_images: Vec<(String, crate::image::Image)>,
 }
 
 /// The scene with every used translucent material switched to `method`.
-fn variant(desc: &SceneDesc, method: Method) -> SceneDesc {
+fn variant(
+    desc: &SceneDesc,
+    method: Method,
+    normalization: Option<crate::scene::desc::Normalization>,
+) -> SceneDesc {
     let plan = EffectPlan::for_scene(desc);
     let mut out = desc.clone();
     for (name, _, _) in &plan.subsurface {
         if let Some(MaterialDesc::Translucent {
             model,
             single_scattering,
+            normalization: n,
             ..
         }) = out.materials.get_mut(name)
         {
             *model = method.model;
             *single_scattering = method.single_scattering;
+            if let Some(v) = normalization {
+                *n = v;
+            }
         }
     }
     out
@@ -228,8 +248,10 @@ pub fn measure(
         model: ModelKind::RandomWalk,
         single_scattering: false,
     };
-    let reference_scene = build_scene(&variant(desc, walk), scene_path)?;
+    let reference_scene = build_scene(&variant(desc, walk, options.normalization), scene_path)?;
     let mask = object_mask(&reference_scene);
+    let regions = regions::classify(&reference_scene, &mask, options.seed);
+    let width = reference_scene.film.width as usize;
     let object_pixels = mask.iter().filter(|&&m| m).count();
     if object_pixels == 0 {
         return Err(crate::Error::input(
@@ -272,8 +294,9 @@ pub fn measure(
 
     let mut curves = Vec::new();
     let mut skipped = Vec::new();
+    let mut difference_images = Vec::new();
     for &method in &options.methods {
-        let scene = match build_scene(&variant(desc, method), scene_path) {
+        let scene = match build_scene(&variant(desc, method, options.normalization), scene_path) {
             Ok(s) => s,
             Err(e) => {
                 skipped.push((method.name(), e.to_string()));
@@ -301,6 +324,7 @@ pub fn measure(
             }
         };
         let mut points = Vec::new();
+        let mut detail = None;
         for (i, &(budget_seconds, spp)) in budgets.iter().enumerate() {
             let seed = |k: u64| options.seed.wrapping_add(1000 * (i as u64 + 1) + k);
             let a = render(
@@ -328,6 +352,14 @@ pub fn measure(
                 bias: (bias_sq / norm).sqrt(),
                 noise: (noise_sq / norm).sqrt(),
             });
+            if i + 1 == budgets.len() {
+                let (pair, halves) = ([&a.image, &b.image], [&r1.image, &r2.image]);
+                detail = Some(regions::detail(spp, width, &regions, pair, halves));
+                difference_images.push((
+                    method.name(),
+                    regions::difference_image(width, &regions, pair, halves),
+                ));
+            }
         }
         let bias_floor = points.last().map_or(0.0, |p| p.bias);
         let stops_improving_at_spp = points
@@ -339,9 +371,10 @@ pub fn measure(
             points,
             bias_floor,
             stops_improving_at_spp,
+            detail,
         });
     }
-    let crossovers = crossovers(&curves);
+    let crossovers = crossover::crossovers(&curves);
     Ok(AccuracyReport {
         scene: scene_path.display().to_string(),
         width: reference_scene.film.width,
@@ -354,221 +387,21 @@ pub fn measure(
         curves,
         skipped,
         crossovers,
+        normalization: options.normalization.map(|n| {
+            clap::ValueEnum::to_possible_value(&n)
+                .map_or_else(String::new, |v| v.get_name().to_string())
+        }),
+        region_pixels: Region::ALL
+            .iter()
+            .map(|&r| (r, regions.iter().filter(|&&x| x == Some(r)).count()))
+            .collect(),
+        difference_images,
     })
 }
 
-/// Time to reach `error` along a measured curve: log-log interpolation between its points;
-/// beyond its largest budget a curve improves as noise does, ∝ t^(−1/2), but never below
-/// `floor` (infinite time there).
-fn time_to_reach(curve: &MethodCurve, floor: f64, error: f64) -> f64 {
-    let p = &curve.points;
-    if p.is_empty() || error <= floor {
-        return f64::INFINITY;
-    }
-    if error >= p[0].error {
-        return p[0].seconds;
-    }
-    for w in p.windows(2) {
-        let (a, b) = (&w[0], &w[1]);
-        if error <= a.error && error >= b.error && a.error > b.error {
-            let s = (error.ln() - a.error.ln()) / (b.error.ln() - a.error.ln());
-            return (a.seconds.ln() + s * (b.seconds.ln() - a.seconds.ln())).exp();
-        }
-    }
-    let last = &p[p.len() - 1];
-    // Extrapolate the noise part: e² = floor² + noise², noise ∝ t^(−1/2).
-    let noise_now = (last.error.powi(2) - floor.powi(2)).max(1e-300).sqrt();
-    let noise_needed = (error.powi(2) - floor.powi(2)).max(1e-300).sqrt();
-    last.seconds * (noise_now / noise_needed).powi(2)
-}
+mod crossover;
+mod regions;
+mod report;
 
-/// For each diffusion model, the largest error below which the walk needs less time.
-fn crossovers(curves: &[MethodCurve]) -> Vec<Crossover> {
-    let Some(walk) = curves.iter().find(|c| c.method == "random-walk") else {
-        return Vec::new();
-    };
-    let errors: Vec<f64> = curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.error))
-        .filter(|e| *e > 0.0)
-        .collect();
-    let (measured_lo, hi) = errors.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
-        (lo.min(e), hi.max(e))
-    });
-    // Below the smallest measured error only extrapolation reaches; a decade is enough to
-    // pass every diffusion floor that a few budgets can resolve.
-    let lo = measured_lo / 10.0;
-    curves
-        .iter()
-        .filter(|c| c.method != "random-walk")
-        .map(|c| {
-            // Scan errors downwards on a log grid; the crossover is where the walk first wins.
-            let steps = 400;
-            let mut found = None;
-            for i in 0..=steps {
-                let e = hi * (lo / hi).powf(i as f64 / steps as f64);
-                // The walk is the reference's own estimator, unbiased by construction: what its
-                // curve shows as bias is the spread of the noise estimate, so it gets no floor.
-                let t = time_to_reach(walk, 0.0, e);
-                if t < time_to_reach(c, c.bias_floor, e) {
-                    found = Some((e, t));
-                    break;
-                }
-            }
-            Crossover {
-                model: c.method.clone(),
-                error_below: found.map(|f| f.0),
-                walk_seconds: found.map(|f| f.1),
-                extrapolated: found.is_some_and(|(e, _)| e < measured_lo),
-            }
-        })
-        .collect()
-}
-
-pub fn to_markdown(r: &AccuracyReport) -> String {
-    let mut out = format!(
-        "# Accuracy against time: {}\n\n{}×{} pixels, {} on translucent objects. Reference: \
-         random walk, {} spp in {:.1} s (its own relative noise {:.2}%). Errors are relative \
-         RMSE over the object's pixels; bias and noise from two independent renders per \
-         budget.\n\n| method | spp | time (s) | error | bias | noise |\n|---|---:|---:|---:|---:|---:|\n",
-        r.scene,
-        r.width,
-        r.height,
-        r.object_pixels,
-        r.reference_spp,
-        r.reference_seconds,
-        100.0 * r.reference_noise
-    );
-    for c in &r.curves {
-        for p in &c.points {
-            out += &format!(
-                "| {} | {} | {:.3} | {:.2}% | {:.2}% | {:.2}% |\n",
-                c.method,
-                p.spp,
-                p.seconds,
-                100.0 * p.error,
-                100.0 * p.bias,
-                100.0 * p.noise
-            );
-        }
-    }
-    out += "\n## Bias floors\n\n";
-    for c in &r.curves {
-        out += &match c.stops_improving_at_spp {
-            Some(spp) => format!(
-                "- {}: {:.2}%, reached by {} spp\n",
-                c.method,
-                100.0 * c.bias_floor,
-                spp
-            ),
-            None => format!(
-                "- {}: {:.2}% (still improving at the largest budget)\n",
-                c.method,
-                100.0 * c.bias_floor
-            ),
-        };
-    }
-    if !r.crossovers.is_empty() {
-        out += "\n## Where the random walk becomes cheaper\n\n";
-        for x in &r.crossovers {
-            out += &match (x.error_below, x.walk_seconds) {
-                (Some(e), Some(t)) => format!(
-                    "- than {}: below {:.2}% error (the walk needs {:.2} s per render there{})\n",
-                    x.model,
-                    100.0 * e,
-                    t,
-                    if x.extrapolated {
-                        ", extrapolated beyond its largest budget"
-                    } else {
-                        ""
-                    }
-                ),
-                _ => format!(
-                    "- than {}: not down to a tenth of the smallest error measured\n",
-                    x.model
-                ),
-            };
-        }
-    }
-    if !r.skipped.is_empty() {
-        out += "\n## Not applicable here\n\n";
-        for (m, why) in &r.skipped {
-            out += &format!("- {m}: {why}\n");
-        }
-    }
-    out
-}
-
-/// Error against time on log-log axes, one line per method.
-pub fn to_svg(r: &AccuracyReport) -> std::result::Result<String, String> {
-    use plotters::prelude::*;
-    let pts: Vec<(f64, f64)> = r
-        .curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| (p.seconds, p.error)))
-        .filter(|(t, e)| *t > 0.0 && *e > 0.0)
-        .collect();
-    let (t0, t1, e0, e1) = pts.iter().fold(
-        (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64),
-        |(t0, t1, e0, e1), &(t, e)| (t0.min(t), t1.max(t), e0.min(e), e1.max(e)),
-    );
-    if pts.is_empty() {
-        return Err("no measured points to plot".into());
-    }
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("error against time: {}", r.scene),
-                ("sans-serif", 20),
-            )
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(
-                (t0 / 1.5..t1 * 1.5).log_scale(),
-                (e0 / 1.5..e1 * 1.5).log_scale(),
-            )
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("wall time per render (s)")
-            .y_desc("relative RMSE")
-            .x_label_formatter(&|x| format!("{x:.2}"))
-            .y_label_formatter(&|y| format!("{:.1}%", 100.0 * y))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, c) in r.curves.iter().enumerate() {
-            let colour = Palette99::pick(i).to_rgba();
-            let style = ShapeStyle {
-                color: colour,
-                filled: false,
-                stroke_width: if c.method == "random-walk" { 3 } else { 2 },
-            };
-            let line: Vec<(f64, f64)> = c
-                .points
-                .iter()
-                .filter(|p| p.seconds > 0.0 && p.error > 0.0)
-                .map(|p| (p.seconds, p.error))
-                .collect();
-            chart
-                .draw_series(LineSeries::new(line.clone(), style))
-                .map_err(|e| e.to_string())?
-                .label(c.method.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-            chart
-                .draw_series(line.into_iter().map(|p| Circle::new(p, 3, style.filled())))
-                .map_err(|e| e.to_string())?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
-    }
-    Ok(svg)
-}
+pub use regions::{MethodDetail, Region, RegionBias};
+pub use report::{to_markdown, to_svg};
