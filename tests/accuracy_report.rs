@@ -65,11 +65,17 @@ fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
     );
     let svg = std::fs::read_to_string(out_dir.join("accuracy.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("random-walk"));
-    assert!(
-        std::fs::read_to_string(out_dir.join("accuracy.md"))
-            .unwrap()
-            .contains("Bias floors")
-    );
+    let markdown = std::fs::read_to_string(out_dir.join("accuracy.md")).unwrap();
+    assert!(markdown.contains("Bias floors") && markdown.contains("Where the bias is"));
+    // A uniformly lit sphere is all `lit`: one region, and a difference image per method.
+    assert!(markdown.contains("| dipole | 16 |"), "{markdown}");
+    for m in ["dipole", "dipole-single", "random-walk"] {
+        let png = std::fs::read(out_dir.join(format!("difference-{m}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "difference-{m}.png");
+    }
+    let detail = &report["curves"][0]["detail"];
+    assert_eq!(detail["spp"], 16);
+    assert_eq!(detail["regions"][0]["region"], "lit");
     assert_eq!(report["reference_spp"], 256);
     let object_pixels = report["object_pixels"].as_u64().unwrap();
     assert!(

@@ -70,6 +70,9 @@ const STRINGS: &[&str] = &[
     "environment",
     "point",
     "spot",
+    "object",
+    "surface",
+    "half-space",
 ];
 
 struct Rng(Sampler);

@@ -49,6 +49,10 @@ pub(super) fn crossovers(curves: &[MethodCurve]) -> Vec<Crossover> {
         .filter(|c| c.method != "random-walk")
         .map(|c| {
             // Scan errors downwards on a log grid; the crossover is where the walk first wins.
+            // Above either curve's first point both are at their smallest budget, where time
+            // says nothing about error: the scan starts below both.
+            let first = |m: &MethodCurve| m.points.first().map_or(hi, |p| p.error);
+            let hi = hi.min(first(walk)).min(first(c));
             let steps = 400;
             let mut found = None;
             for i in 0..=steps {

@@ -279,3 +279,75 @@ pub(super) fn difference_image(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn region_and_block_biases_are_the_planted_ones() {
+        // A 16×16 object whose left half is lit and right half the far side; the method is
+        // the reference times 1.1 on the lit half and 0.8 on the far side, with ± noise in its
+        // two renders (and in the reference's halves) that cancels in every mean.
+        let (w, h) = (16, 16);
+        let regions: Vec<Option<Region>> = (0..w * h)
+            .map(|i| {
+                Some(if i % w < 8 {
+                    Region::Lit
+                } else {
+                    Region::FarSide
+                })
+            })
+            .collect();
+        let mut images = [0, 1, 2, 3].map(|_| Image::new(w, h));
+        for i in 0..w * h {
+            let r = 1.0 + (i % 7) as f32 * 0.1;
+            let f = if i % w < 8 { 1.1 } else { 0.8 };
+            let e = if i % 2 == 0 { 0.05 } else { -0.05 };
+            images[0].pixels[i] = Rgb::splat(r * f + e);
+            images[1].pixels[i] = Rgb::splat(r * f - e);
+            images[2].pixels[i] = Rgb::splat(r + e);
+            images[3].pixels[i] = Rgb::splat(r - e);
+        }
+        let [a, b, r1, r2] = &images;
+        let d = detail(64, w, &regions, [a, b], [r1, r2]);
+        let lit = d.regions.iter().find(|x| x.region == Region::Lit).unwrap();
+        let far = d
+            .regions
+            .iter()
+            .find(|x| x.region == Region::FarSide)
+            .unwrap();
+        assert!((lit.bias[0] - 0.1).abs() < 1e-5, "{lit:?}");
+        assert!((far.bias[0] + 0.2).abs() < 1e-5, "{far:?}");
+        assert_eq!(lit.pixels + far.pixels, w * h);
+        // Blocks are wholly lit or wholly far: the block bias is the RMS of (f − 1) weighted
+        // by each block's Σ r². The ± noise cancels in each block's sum, so subtracting its
+        // expected share lowers the figure, by under 2% here.
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..w * h {
+            let r = 1.0 + (i % 7) as f64 * 0.1;
+            let f = if i % w < 8 { 1.1 } else { 0.8 };
+            num += (r * (f - 1.0)).powi(2);
+            den += r * r;
+        }
+        let planted = (num / den).sqrt();
+        assert!(
+            (d.block_bias - planted).abs() < 2e-2 * planted,
+            "{} against {planted}",
+            d.block_bias
+        );
+        let mean = (0..w * h)
+            .map(|i| {
+                let r = 1.0 + (i % 7) as f64 * 0.1;
+                r * if i % w < 8 { 1.1 } else { 0.8 }
+            })
+            .sum::<f64>()
+            / (0..w * h).map(|i| 1.0 + (i % 7) as f64 * 0.1).sum::<f64>()
+            - 1.0;
+        assert!(
+            (d.mean_bias[0] - mean).abs() < 1e-5,
+            "{:?} against {mean}",
+            d.mean_bias
+        );
+    }
+}
