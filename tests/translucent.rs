@@ -216,9 +216,10 @@ fn hard_cases_render_finite_and_never_black() {
     }
 }
 
-/// A block of an index-matched, isotropically scattering medium under a directional light
-/// straight down, seen straight down.
-fn single_scatter_scene(single: bool) -> String {
+/// A 400 × 200 × 400 mm block of the translucent material whose fields are `medium`, under
+/// a directional light travelling along `direction`, seen straight down.
+fn block_under_directional_light(medium: &str, direction: [f64; 3]) -> String {
+    let [x, y, z] = direction;
     format!(
         r#"
 scale_mm_per_unit = 1.0
@@ -235,10 +236,7 @@ spp = 64
 max_depth = 4
 [materials.medium]
 type = "translucent"
-ior = 1.0
-sigma_a = [0.5, 0.5, 0.5]
-sigma_s_prime = [0.5, 0.5, 0.5]
-single_scattering = {single}
+{medium}
 [[objects]]
 shape = "box"
 material = "medium"
@@ -246,9 +244,19 @@ translate = [0.0, -100.0, 0.0]
 scale = [400.0, 200.0, 400.0]
 [[lights]]
 type = "directional"
-direction = [0.0, -1.0, 0.0]
+direction = [{x}, {y}, {z}]
 irradiance = [2.0, 2.0, 2.0]
 "#
+    )
+}
+
+/// An index-matched, isotropically scattering block under a light straight down.
+fn single_scatter_scene(single: bool) -> String {
+    block_under_directional_light(
+        &format!(
+            "ior = 1.0\nsigma_a = [0.5, 0.5, 0.5]\nsigma_s_prime = [0.5, 0.5, 0.5]\nsingle_scattering = {single}"
+        ),
+        [0.0, -1.0, 0.0],
     )
 }
 
@@ -333,42 +341,15 @@ fn probe_estimator_is_finite_and_non_negative_over_a_curved_mesh() {
     assert!(found > 10_000, "{found} exits");
 }
 
-/// A block of forward-scattering medium behind a smooth boundary of index `eta`, under a
-/// directional light `theta_deg` off the normal, seen straight down.
+/// A forward-scattering block behind a smooth boundary of index `eta`, under a light
+/// `theta_deg` off the normal.
 fn refracting_single_scatter_scene(eta: f64, theta_deg: f64) -> String {
     let (s, c) = theta_deg.to_radians().sin_cos();
-    format!(
-        r#"
-scale_mm_per_unit = 1.0
-[camera]
-position = [0.0, 300.0, 0.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 0.0, -1.0]
-fov_deg = 2.0
-[film]
-width = 16
-height = 16
-spp = 64
-[integrator]
-max_depth = 4
-[materials.medium]
-type = "translucent"
-ior = {eta}
-sigma_a = [0.2, 0.4, 0.8]
-sigma_s_prime = [0.6, 0.6, 0.6]
-g = 0.4
-single_scattering = true
-[[objects]]
-shape = "box"
-material = "medium"
-translate = [0.0, -100.0, 0.0]
-scale = [400.0, 200.0, 400.0]
-[[lights]]
-type = "directional"
-direction = [{}, {}, 0.0]
-irradiance = [2.0, 2.0, 2.0]
-"#,
-        s, -c
+    block_under_directional_light(
+        &format!(
+            "ior = {eta}\nsigma_a = [0.2, 0.4, 0.8]\nsigma_s_prime = [0.6, 0.6, 0.6]\ng = 0.4\nsingle_scattering = true"
+        ),
+        [s, -c, 0.0],
     )
 }
 

@@ -337,33 +337,20 @@ fn predict(
     hits: &mut Vec<crate::accel::Hit>,
 ) -> Vec<(f64, [f64; 3])> {
     let mut out = Vec::new();
-    if n == Vec3::ZERO {
-        return out;
-    }
-    let frame = Frame::from_normal(n);
-    for _ in 0..PREDICTION_PROBES {
-        let (ua, ur, uphi) = (rng.next_1d(), rng.next_1d(), rng.next_1d());
-        let Some(probe) = ss.propose(p, &frame, ua, ur, uphi) else {
-            continue;
-        };
-        let chord = crate::accel::Ray::new(probe.origin, probe.dir, probe.length);
-        scene.accel.all_hits(
-            &chord,
-            |t| scene.geometry.shading[t as usize].object == object,
-            hits,
-        );
-        for hit in hits.iter() {
-            let exit = scene.surface(hit);
-            let pdf = ss.pdf_mm2(p, &frame, exit.p, exit.ng, 1);
-            if !(pdf > 0.0) {
-                continue;
-            }
-            let sp = ss.profile_rgb(p, n, exit.p, exit.ns);
+    for_each_exit(
+        scene,
+        ss,
+        object,
+        (p, n),
+        PREDICTION_PROBES,
+        rng,
+        hits,
+        |exit, w| {
             let f = table.factor(exit.p);
             let d = (exit.p - p).length() as f64 * ss.scale_mm_per_unit;
-            out.push((d, [0, 1, 2].map(|c| sp[c] / pdf * f[c] as f64)));
-        }
-    }
+            out.push((d, [0, 1, 2].map(|c| w[c] * f[c] as f64)));
+        },
+    );
     out
 }
 
@@ -381,8 +368,31 @@ pub fn reach(
     hits: &mut Vec<crate::accel::Hit>,
 ) -> [f64; 3] {
     let mut sum = [0.0; 3];
+    for_each_exit(scene, ss, object, (p, n), probes, rng, hits, |_, w| {
+        for c in 0..3 {
+            sum[c] += w[c];
+        }
+    });
+    sum.map(|s| s / probes.max(1) as f64)
+}
+
+/// Proposes `probes` probes from `p` (outward normal `n`) as the integrator does, traces
+/// them, and calls `f` with every crossing of the object and its Sp/pdf per channel (the
+/// density as if that crossing were the only one: summing over crossings undoes the
+/// integrator's uniform choice among them).
+#[allow(clippy::too_many_arguments)]
+fn for_each_exit(
+    scene: &Scene,
+    ss: &Subsurface,
+    object: u32,
+    (p, n): (Vec3, Vec3),
+    probes: u32,
+    rng: &mut Sampler,
+    hits: &mut Vec<crate::accel::Hit>,
+    mut f: impl FnMut(&crate::scene::SurfaceHit, [f64; 3]),
+) {
     if n == Vec3::ZERO {
-        return sum;
+        return;
     }
     let frame = Frame::from_normal(n);
     for _ in 0..probes {
@@ -403,12 +413,9 @@ pub fn reach(
                 continue;
             }
             let sp = ss.profile_rgb(p, n, exit.p, exit.ns);
-            for c in 0..3 {
-                sum[c] += sp[c] / pdf;
-            }
+            f(&exit, sp.map(|v| v / pdf));
         }
     }
-    sum.map(|s| s / probes.max(1) as f64)
 }
 
 /// One line per renormalized object: its factors' range per channel and what measuring cost.
