@@ -122,7 +122,9 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // light enters.
         let factor = self.scene.reach[exit.object as usize]
             .as_ref()
-            .map_or([1.0; 3], |r| r.weight(exit.p, si.p, ss.scale_mm_per_unit));
+            .map_or([1.0; 3], |r| {
+                r.weight((exit.p, n_out), (si.p, frame.n), ss.scale_mm_per_unit)
+            });
         let weight = Rgb::new(
             (sp[0] / pdf) as f32 * factor[0],
             (sp[1] / pdf) as f32 * factor[1],

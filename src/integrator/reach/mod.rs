@@ -66,13 +66,20 @@ impl ReachTable {
         self.factors.get(&self.key(p)).copied().unwrap_or([1.0; 3])
     }
 
-    /// The whole factor on Sp between entry `p_in` and exit `p_out` (`mm` per unit): the
-    /// surface factor at `p_in`, times the calibration at their distance.
-    pub fn weight(&self, p_in: Vec3, p_out: Vec3, mm: f64) -> [f32; 3] {
+    /// The whole factor on Sp between the point where light enters, `p_in` (outward normal
+    /// `n_in`), and where it leaves, `p_out` (`n_out`), with `mm` per unit: the surface factor
+    /// at `p_in`, times the calibration at their distance on the exit's side.
+    pub fn weight(
+        &self,
+        (p_in, n_in): (Vec3, Vec3),
+        (p_out, n_out): (Vec3, Vec3),
+        mm: f64,
+    ) -> [f32; 3] {
         let f = self.factor(p_in);
         match &self.calibration {
             Some(c) => {
-                let k = c.factor((p_in - p_out).length() as f64 * mm);
+                let d = (p_in - p_out).length() as f64 * mm;
+                let k = c.factor(d, n_in.dot(n_out) < 0.0);
                 [f[0] * k[0], f[1] * k[1], f[2] * k[2]]
             }
             None => f,
@@ -323,8 +330,8 @@ fn calibrate(
 }
 
 /// The profile's exits from `p` as the integrator weighs them (with the surface factor at
-/// the exit, where the light enters): (chord distance mm, Sp/pdf·factor per channel) per
-/// crossing of `PREDICTION_PROBES` probes.
+/// the exit, where the light enters): (chord distance mm, far side, Sp/pdf·factor per
+/// channel) per crossing of `PREDICTION_PROBES` probes.
 #[allow(clippy::too_many_arguments)]
 fn predict(
     scene: &Scene,
@@ -335,22 +342,15 @@ fn predict(
     table: &ReachTable,
     rng: &mut Sampler,
     hits: &mut Vec<crate::accel::Hit>,
-) -> Vec<(f64, [f64; 3])> {
+) -> Vec<(f64, bool, [f64; 3])> {
     let mut out = Vec::new();
-    for_each_exit(
-        scene,
-        ss,
-        object,
-        (p, n),
-        PREDICTION_PROBES,
-        rng,
-        hits,
-        |exit, w| {
-            let f = table.factor(exit.p);
-            let d = (exit.p - p).length() as f64 * ss.scale_mm_per_unit;
-            out.push((d, [0, 1, 2].map(|c| w[c] * f[c] as f64)));
-        },
-    );
+    let probes = PREDICTION_PROBES;
+    for_each_exit(scene, ss, object, (p, n), probes, rng, hits, |exit, w| {
+        let f = table.factor(exit.p);
+        let d = (exit.p - p).length() as f64 * ss.scale_mm_per_unit;
+        let opposite = exit.ns.dot(n) < 0.0;
+        out.push((d, opposite, [0, 1, 2].map(|c| w[c] * f[c] as f64)));
+    });
     out
 }
 

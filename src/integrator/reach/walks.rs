@@ -15,7 +15,11 @@
 //!
 //!   c(d) = [walk/profile on the object](d) / [walk/profile on the half-space](d),
 //!
-//! in distance bands holding enough object exits to be known to about 3%: it carries the
+//! per side (exits whose normal faces the entry's, and exits on the far side, where normals
+//! oppose: through a thin slab these are transmission, which the same distance on the entry
+//! side says nothing about, and which no half-space has, so there the half-space ratio is 1
+//! and the profile follows the walks), in distance bands holding enough object exits to be known to
+//! about 3% (a side with fewer exits than one band keeps factor 1): it carries the
 //! object's finite size over to the profile and leaves the model's own error on a half-space
 //! as it was (so `lucent accuracy` still measures the model). Light scattered exactly once
 //! (when the material adds single scattering itself) and light that crosses unscattered are
@@ -35,21 +39,27 @@ const EXITS_PER_BIN: f64 = 1000.0;
 /// Events one calibration walk may take; longer walks are dropped and counted.
 pub(super) const MAX_STEPS: u32 = 100_000;
 
-/// Per channel, the factor on the profile by chord distance (mm), linear between the
-/// centres of the merged bins and constant beyond the first and last.
+/// Slots of the tallies and factors: side·3 + channel, side 0 for exits facing the entry,
+/// 1 for exits on the far side.
+const SLOTS: usize = 6;
+
+/// Per side and channel, the factor on the profile by chord distance (mm), linear between
+/// the centres of the merged bins and constant beyond the first and last.
 #[derive(Clone, Debug)]
 pub struct Calibration {
-    centres_mm: [Vec<f64>; 3],
-    factors: [Vec<f64>; 3],
+    centres_mm: [Vec<f64>; SLOTS],
+    factors: [Vec<f64>; SLOTS],
     pub walks: u64,
     pub steps: u64,
     pub dropped: u64,
 }
 
 impl Calibration {
-    pub fn factor(&self, d_mm: f64) -> [f32; 3] {
+    /// The factor at distance `d_mm`, for an exit on the far side (`opposite`) or not.
+    pub fn factor(&self, d_mm: f64, opposite: bool) -> [f32; 3] {
+        let side = if opposite { 3 } else { 0 };
         [0, 1, 2].map(|c| {
-            let (x, y) = (&self.centres_mm[c], &self.factors[c]);
+            let (x, y) = (&self.centres_mm[side + c], &self.factors[side + c]);
             if x.is_empty() {
                 return 1.0;
             }
@@ -65,19 +75,11 @@ impl Calibration {
         })
     }
 
-    /// (distance mm, factor) per channel, for reports.
-    pub fn points(&self, c: usize) -> Vec<(f64, f64)> {
-        self.centres_mm[c]
-            .iter()
-            .copied()
-            .zip(self.factors[c].iter().copied())
-            .collect()
-    }
-
-    /// The smallest and largest factor over the distances, per channel.
+    /// The smallest and largest factor over distances and sides, per channel.
     pub fn range(&self) -> ([f32; 3], [f32; 3]) {
-        let lo = [0, 1, 2].map(|c| self.factors[c].iter().copied().fold(f64::MAX, f64::min) as f32);
-        let hi = [0, 1, 2].map(|c| self.factors[c].iter().copied().fold(0.0, f64::max) as f32);
+        let all = |c: usize| self.factors[c].iter().chain(&self.factors[c + 3]).copied();
+        let lo = [0, 1, 2].map(|c| all(c).fold(1.0, f64::min) as f32);
+        let hi = [0, 1, 2].map(|c| all(c).fold(1.0, f64::max) as f32);
         (lo, hi)
     }
 }
@@ -182,9 +184,9 @@ fn half_space_profile(ss: &Subsurface, bins: Bins) -> [Vec<f64>; 3] {
 
 /// Tallies per channel and distance bin: walk exits (weight, count) and profile prediction.
 pub(super) struct Tally {
-    walk: [Vec<f64>; 3],
-    exits: [Vec<f64>; 3],
-    profile: [Vec<f64>; 3],
+    walk: [Vec<f64>; SLOTS],
+    exits: [Vec<f64>; SLOTS],
+    profile: [Vec<f64>; SLOTS],
     walks: u64,
     pub(super) steps: u64,
     dropped: u64,
@@ -192,7 +194,7 @@ pub(super) struct Tally {
 
 impl Tally {
     pub(super) fn new() -> Tally {
-        let z = || [vec![0.0; BINS], vec![0.0; BINS], vec![0.0; BINS]];
+        let z = || std::array::from_fn(|_| vec![0.0; BINS]);
         Tally {
             walk: z(),
             exits: z(),
@@ -204,7 +206,7 @@ impl Tally {
     }
 
     pub(super) fn merge(mut self, o: Tally) -> Tally {
-        for c in 0..3 {
+        for c in 0..SLOTS {
             for b in 0..BINS {
                 self.walk[c][b] += o.walk[c][b];
                 self.exits[c][b] += o.exits[c][b];
@@ -235,7 +237,8 @@ impl Bins {
 }
 
 /// At entry point `p` (outward normal `n`): `walks` walks per channel, and the profile's
-/// prediction from the probe sums `predicted` (per channel, (distance mm, Sp/pdf · factor)).
+/// prediction from the probe sums `predicted` ((distance mm, far side, Sp/pdf · factor per
+/// channel) per crossing).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn tally_point(
     scene: &Scene,
@@ -246,17 +249,17 @@ pub(super) fn tally_point(
     n: Vec3,
     triangle: u32,
     walks: u32,
-    predicted: &[(f64, [f64; 3])],
+    predicted: &[(f64, bool, [f64; 3])],
     probes: u32,
     bins: Bins,
     rng: &mut Sampler,
     tally: &mut Tally,
 ) {
     let mm = ss.scale_mm_per_unit;
-    for (d, w) in predicted {
-        let b = bins.index(*d);
+    for (d, opposite, w) in predicted {
+        let (b, side) = (bins.index(*d), if *opposite { 3 } else { 0 });
         for c in 0..3 {
-            tally.profile[c][b] += w[c] / probes as f64;
+            tally.profile[side + c][b] += w[c] / probes as f64;
         }
     }
     for (c, medium) in medium.iter().enumerate() {
@@ -271,11 +274,17 @@ pub(super) fn tally_point(
                 mm,
                 rng,
             ) {
-                Walk::Exit { at, weight, steps } => {
+                Walk::Exit {
+                    at,
+                    normal,
+                    weight,
+                    steps,
+                } => {
                     tally.steps += steps as u64;
                     let b = bins.index(((at - p).length() as f64) * mm);
-                    tally.walk[c][b] += weight / walks as f64;
-                    tally.exits[c][b] += 1.0;
+                    let slot = if normal.dot(n) < 0.0 { 3 + c } else { c };
+                    tally.walk[slot][b] += weight / walks as f64;
+                    tally.exits[slot][b] += 1.0;
                 }
                 Walk::Ended { steps } => tally.steps += steps as u64,
                 Walk::Dropped => {
@@ -288,9 +297,11 @@ pub(super) fn tally_point(
 }
 
 enum Walk {
-    /// Left the object at `at` with `weight` (per unit that entered).
+    /// Left the object at `at` (outward shading normal `normal`) with `weight` (per unit
+    /// that entered).
     Exit {
         at: Vec3,
+        normal: Vec3,
         weight: f64,
         steps: u32,
     },
@@ -350,6 +361,7 @@ fn walk(
             }
             return Walk::Exit {
                 at: y.p,
+                normal: y.ns,
                 weight,
                 steps: step,
             };
@@ -379,9 +391,12 @@ fn walk(
 /// `EXITS_PER_BIN` walk exits (a short last group joins the one before), factor = (object
 /// walk / object profile) / (half-space walk / half-space profile) over the group.
 pub(super) fn calibration(t: &Tally, half: &HalfSpace, bins: Bins) -> Calibration {
-    let mut centres_mm: [Vec<f64>; 3] = Default::default();
-    let mut factors: [Vec<f64>; 3] = Default::default();
-    for c in 0..3 {
+    let mut centres_mm: [Vec<f64>; SLOTS] = Default::default();
+    let mut factors: [Vec<f64>; SLOTS] = Default::default();
+    for c in 0..SLOTS {
+        if t.exits[c].iter().sum::<f64>() < EXITS_PER_BIN {
+            continue; // too few exits on this side to say anything: factor 1
+        }
         // Bin ranges [lo, hi) of the groups.
         let mut groups: Vec<(usize, usize)> = Vec::new();
         let (mut exits, mut lo) = (0.0, 0usize);
@@ -411,9 +426,15 @@ pub(super) fn calibration(t: &Tally, half: &HalfSpace, bins: Bins) -> Calibratio
             }
         }
         for (g, w) in kept {
-            let (hw, hp) = (sum(&half.walk[c], g), sum(&half.profile[c], g));
-            // Where the half-space has no exits (beyond its reach) it says nothing.
-            let half_ratio = if hw > 0.0 && hp > 0.0 { hw / hp } else { 1.0 };
+            let (hw, hp) = (sum(&half.walk[c % 3], g), sum(&half.profile[c % 3], g));
+            // Where the half-space has no exits (beyond its reach) it says nothing; nor on the
+            // far side, which a half-space does not have: there the model's R(d) is only a
+            // stand-in, and the walks' own answer is kept.
+            let half_ratio = if c < 3 && hw > 0.0 && hp > 0.0 {
+                hw / hp
+            } else {
+                1.0
+            };
             centres_mm[c].push(0.5 * (bins.edge(g.0) + bins.edge(g.1)));
             factors[c].push(w / sum(&t.profile[c], g) / half_ratio);
         }
