@@ -136,6 +136,9 @@ fn walk_half_space(medium: &[Coefficients; 3], bins: Bins, single_apart: bool) -
     let count = ((bins.max_mm / fine).ceil() as usize + 1).min(1 << 20);
     [0, 1, 2].map(|c| {
         let m = medium[c];
+        if !(m.sigma_s > 0.0 && m.sigma_a >= 0.0) {
+            return vec![0.0; BINS]; // nothing scatters: nothing to tally
+        }
         let slab = SlabMedium {
             sigma_a: m.sigma_a,
             sigma_s: m.sigma_s,
