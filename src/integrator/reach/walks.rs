@@ -38,6 +38,8 @@ const BINS: usize = 96;
 const EXITS_PER_BIN: f64 = 1000.0;
 /// Events one calibration walk may take; longer walks are dropped and counted.
 pub(super) const MAX_STEPS: u32 = 100_000;
+/// The range of a calibration factor.
+const FACTOR_RANGE: (f64, f64) = (0.25, 4.0);
 
 /// Slots of the tallies and factors: side·3 + channel, side 0 for exits facing the entry,
 /// 1 for exits on the far side.
@@ -439,7 +441,10 @@ pub(super) fn calibration(t: &Tally, half: &HalfSpace, bins: Bins) -> Calibratio
                 1.0
             };
             centres_mm[c].push(0.5 * (bins.edge(g.0) + bins.edge(g.1)));
-            factors[c].push(w / sum(&t.profile[c], g) / half_ratio);
+            // Bounded as the surface factors are: where a profile predicts almost nothing
+            // (a short profile's far side, a crease) a large ratio would be fireflies.
+            let factor = w / sum(&t.profile[c], g) / half_ratio;
+            factors[c].push(factor.clamp(FACTOR_RANGE.0, FACTOR_RANGE.1));
         }
     }
     Calibration {
