@@ -112,3 +112,27 @@ fn a_sphere_of_marble_under_uniform_light_returns_what_the_walk_returns() {
         );
     }
 }
+
+#[test]
+fn a_conservative_dense_object_calibrates_within_its_event_budget() {
+    // σa = 0, σs′ = 100/mm in a 20 mm sphere: a walk takes ~(2000 free paths)² events to
+    // leave, so calibration must stop at its budget (15 M events, overrun by at most one
+    // chunk of 16 points × 48 walks × 20,000 events) and count the walks it cut, not walk
+    // for minutes.
+    let dir = tempfile::tempdir().unwrap();
+    let text = sky_sphere("dipole", "").replace(
+        "preset = \"marble\"",
+        "sigma_a = [0.0, 0.0, 0.0]\nsigma_s_prime = [100.0, 100.0, 100.0]\nior = 1.5",
+    );
+    let scene = scene_from(dir.path(), &text);
+    let c = scene.reach[0]
+        .as_ref()
+        .and_then(|r| r.calibration.as_ref())
+        .expect("a small homogeneous object is calibrated");
+    assert!(
+        c.steps <= 15_000_000 + 16 * 48 * 20_000,
+        "{} events",
+        c.steps
+    );
+    assert!(c.dropped > 0 && c.walks < 2048 * 16 * 3, "{c:?}");
+}

@@ -112,16 +112,17 @@ pub fn simulate(m: &SlabMedium, walks: u64, seed: u64, bin_mm: f64, bins: usize)
     simulate_stack(&[layer], m.eta_top, m.eta_bottom, walks, seed, bin_mm, bins)
 }
 
-/// As `simulate`, but a walk that goes deeper or farther out than `extent_mm` ends there:
-/// only what leaves within `extent_mm` of the entry point is tallied, and it rarely comes back
-/// from beyond (the tally near the edge is low by what it would have brought).
+/// As `simulate`, but a walk that goes deeper or farther out than `extent_mm` ends there
+/// (only what leaves within `extent_mm` of the entry point is tallied, and it rarely comes
+/// back from beyond: the tally near the edge is low by what it would have brought), and one
+/// that takes more than `max_steps` events is cut (counted in `truncated`).
 pub fn simulate_within(
     m: &SlabMedium,
     walks: u64,
     seed: u64,
-    bin_mm: f64,
-    bins: usize,
+    (bin_mm, bins): (f64, usize),
     extent_mm: f64,
+    max_steps: u64,
 ) -> WalkTally {
     let layer = StackLayer {
         sigma_a: m.sigma_a,
@@ -135,7 +136,7 @@ pub fn simulate_within(
         walks,
         seed,
         (bin_mm, bins),
-        extent_mm,
+        (extent_mm, max_steps),
     )
 }
 
@@ -162,7 +163,7 @@ pub fn simulate_stack(
         walks,
         seed,
         (bin_mm, bins),
-        f64::INFINITY,
+        (f64::INFINITY, MAX_WALK_STEPS),
     )
 }
 
@@ -172,7 +173,7 @@ fn walk_stack(
     walks: u64,
     seed: u64,
     (bin_mm, bins): (f64, usize),
-    extent_mm: f64,
+    (extent_mm, max_steps): (f64, u64),
 ) -> WalkTally {
     // Depth of each layer's top, and of the stack's bottom last.
     let mut tops = vec![0.0];
@@ -202,7 +203,7 @@ fn walk_stack(
         let mut reflected_since = false;
         loop {
             steps += 1;
-            if steps > MAX_WALK_STEPS {
+            if steps > max_steps {
                 tally.truncated += 1;
                 break;
             }

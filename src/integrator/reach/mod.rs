@@ -264,9 +264,11 @@ fn measure(scene: &Scene, object: u32, ss: &Subsurface, seed: u64) -> Option<Rea
 
 /// Walks per point and channel, the most points that walk, and the probes per point that
 /// predict the profile's distribution of exits; walking stops early past `STEP_BUDGET`
-/// events (all channels), leaving fewer, wider distance bins.
+/// events (all channels), leaving fewer, wider distance bins. The points are independent
+/// uniform draws, so stopping early keeps an unbiased subset.
 const WALKS_PER_POINT: u32 = 16;
 const WALK_POINTS: usize = 2048;
+const CHUNK: usize = 16;
 const PREDICTION_PROBES: u32 = 16;
 const STEP_BUDGET: u64 = 15_000_000;
 /// Objects smaller than this many probe radii (99.9% of the profile's energy) across are
@@ -291,14 +293,16 @@ fn calibrate(
         max_mm: ((hi - lo).length() as f64 * ss.scale_mm_per_unit).max(1e-9),
     };
     let chosen = &located[..located.len().min(WALK_POINTS)];
+    // In chunks, the budget checked between them, so the points walked (and the table) do
+    // not depend on thread timing; a chunk overruns it by at most 16 points × 48 walks ×
+    // MAX_STEPS events.
     let mut tally = walks::Tally::new();
-    for chunk in chosen.chunks(256).enumerate() {
-        let (c, points) = chunk;
+    for (k, points) in chosen.chunks(CHUNK).enumerate() {
         let part = points
             .par_iter()
             .enumerate()
             .map_init(Vec::new, |hits, (i, &(p, n, tri))| {
-                let index = (c * 256 + i) as u64;
+                let index = (k * CHUNK + i) as u64;
                 let mut rng = Sampler::for_sample(seed ^ 0xca11, index, 1);
                 let predicted = predict(scene, ss, object, p, n, table, &mut rng, hits);
                 let mut t = walks::Tally::new();

@@ -36,8 +36,9 @@ use glam::Vec3;
 /// Distance bins before merging; bins are merged until each holds this many walk exits.
 const BINS: usize = 96;
 const EXITS_PER_BIN: f64 = 1000.0;
-/// Events one calibration walk may take; longer walks are dropped and counted.
-pub(super) const MAX_STEPS: u32 = 100_000;
+/// Events one calibration walk may take; longer walks are dropped and counted (the load line
+/// says how many). It bounds the set-up: a chunk of points costs at most 16 × 48 of them.
+pub(super) const MAX_STEPS: u32 = 20_000;
 /// The range of a calibration factor.
 const FACTOR_RANGE: (f64, f64) = (0.25, 4.0);
 
@@ -96,6 +97,9 @@ pub(super) struct HalfSpace {
 /// chunks with their own streams.
 const HALF_SPACE_WALKS: u64 = 40_000;
 const HALF_SPACE_CHUNKS: u64 = 8;
+/// Events the half-space's walks may take, all channels (a conservative medium's walks are
+/// long: it ends them early, with fewer walks).
+const HALF_SPACE_STEP_BUDGET: u64 = 60_000_000;
 
 pub(super) fn half_space(ss: &Subsurface, medium: &[Coefficients; 3], bins: Bins) -> HalfSpace {
     HalfSpace {
@@ -149,17 +153,30 @@ fn walk_half_space(medium: &[Coefficients; 3], bins: Bins, single_apart: bool) -
             eta_bottom: m.eta,
             thickness_mm: f64::INFINITY,
         };
+        // Rounds of two chunks in parallel until the walks or the budget run out, so the
+        // result does not depend on thread timing.
         let per_chunk = HALF_SPACE_WALKS / HALF_SPACE_CHUNKS;
-        let tallies: Vec<_> = (0..HALF_SPACE_CHUNKS)
-            .into_par_iter()
-            .map(|k| {
-                let seed = 0x4a1f ^ (k * 3 + c as u64);
-                simulate_within(&slab, per_chunk, seed, fine, count, bins.max_mm)
-            })
-            .collect();
+        let mut tallies = Vec::new();
+        let mut steps = 0u64;
+        for round in 0..HALF_SPACE_CHUNKS / 2 {
+            let pair: Vec<_> = (0..2u64)
+                .into_par_iter()
+                .map(|j| {
+                    let seed = 0x4a1f ^ ((round * 2 + j) * 3 + c as u64);
+                    let (extent, max_steps) = (bins.max_mm, MAX_STEPS as u64);
+                    simulate_within(&slab, per_chunk, seed, (fine, count), extent, max_steps)
+                })
+                .collect();
+            steps += pair.iter().map(|t| t.bounces).sum::<u64>();
+            tallies.extend(pair);
+            if steps > HALF_SPACE_STEP_BUDGET / 3 {
+                break;
+            }
+        }
+        let walked = per_chunk * tallies.len() as u64;
         let mut out = vec![0.0; BINS];
         for t in &tallies {
-            let entered = (1.0 - t.specular) * (per_chunk * HALF_SPACE_CHUNKS) as f64;
+            let entered = (1.0 - t.specular) * walked as f64;
             for (i, (all, single)) in t.radial.iter().zip(&t.radial_single).enumerate() {
                 let kept = if single_apart { all - single } else { *all };
                 out[bins.index((i as f64 + 0.5) * fine)] += kept / entered;
