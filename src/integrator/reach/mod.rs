@@ -54,9 +54,8 @@ pub struct ReachTable {
     cell: f32,
     factors: HashMap<[i32; 3], [f32; 3]>,
     pub calibration: Option<Calibration>,
-    /// Surface points and probes measured, and the time taken (for the plan line).
+    /// Surface points measured (each with `PROBES_PER_POINT` probes), and the time taken.
     pub points: usize,
-    pub probes: u64,
     pub seconds: f64,
 }
 
@@ -237,7 +236,6 @@ fn measure(scene: &Scene, object: u32, ss: &Subsurface, seed: u64) -> Option<Rea
         factors,
         calibration: None,
         points,
-        probes: points as u64 * PROBES_PER_POINT as u64,
         seconds: 0.0,
     };
     if ss.normalization == Normalization::Object {
@@ -253,8 +251,9 @@ fn measure(scene: &Scene, object: u32, ss: &Subsurface, seed: u64) -> Option<Rea
             // Slab models answer for an infinite slab (R and T), which the half-space walks
             // that calibrate do not describe: they keep the surface normalization only.
             if size_mm < CALIBRATED_SIZE * reach_mm && !ss.slab {
-                table.calibration =
-                    Some(calibrate(scene, object, ss, medium, &located, &table, seed));
+                table.calibration = Some(calibrate(
+                    scene, object, ss, medium, &located, size_mm, &table, seed,
+                ));
             }
         }
     }
@@ -276,21 +275,19 @@ const STEP_BUDGET: u64 = 15_000_000;
 /// is still 2-4% low, at 1000 mm 1-2% (issue 12's measurements).
 const CALIBRATED_SIZE: f64 = 16.0;
 
+#[allow(clippy::too_many_arguments)]
 fn calibrate(
     scene: &Scene,
     object: u32,
     ss: &Subsurface,
     medium: &[crate::profile::Coefficients; 3],
     located: &[(Vec3, Vec3, u32)],
+    size_mm: f64,
     table: &ReachTable,
     seed: u64,
 ) -> Calibration {
-    let (lo, hi) = located.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), (p, _, _)| (lo.min(*p), hi.max(*p)),
-    );
     let bins = walks::Bins {
-        max_mm: ((hi - lo).length() as f64 * ss.scale_mm_per_unit).max(1e-9),
+        max_mm: size_mm.max(1e-9),
     };
     let chosen = &located[..located.len().min(WALK_POINTS)];
     // In chunks, the budget checked between them, so the points walked (and the table) do
