@@ -171,6 +171,53 @@ pub fn make_opaque(scene: &mut Scene) {
     }
 }
 
+/// The fastest of `repeats` renders of `scene` at `spp`: (seconds, rays per second).
+pub fn best_time(scene: &Scene, spp: u32, repeats: usize) -> (f64, f64) {
+    let hidden = ProgressBar::hidden();
+    let mut best = (f64::INFINITY, 0.0);
+    for _ in 0..repeats.max(1) {
+        let out = render(
+            scene,
+            RenderOptions {
+                spp,
+                seed: scene.film.seed,
+            },
+            &hidden,
+        );
+        let t = out.stats.wall_time.as_secs_f64();
+        if t < best.0 {
+            best = (t, out.stats.rays_per_second());
+        }
+    }
+    best
+}
+
+/// The scene at `path` as written, and the same scene with every texture replaced by its mean
+/// (folded into the materials' numbers, so no lookup is left): what textures cost per sample.
+pub fn textured_and_constant(path: &std::path::Path) -> crate::Result<(Scene, Scene)> {
+    use crate::scene::desc::SceneDesc;
+    let text = crate::scene::read_scene_text(path)?;
+    let desc = SceneDesc::parse(&text, path)?;
+    let mut constant = desc.clone();
+    let mut loader = crate::scene::texture_load::TextureLoader::new(&desc, path);
+    for (material, fields) in &desc.maps {
+        for field in fields.keys() {
+            if let Some(t) = loader.bound(material, field)? {
+                let m = constant
+                    .materials
+                    .get_mut(material)
+                    .expect("a mapped material");
+                m.set_param(field, t.mean());
+            }
+        }
+    }
+    constant.maps.clear();
+    Ok((
+        crate::scene::build::build_scene(&desc, path)?,
+        crate::scene::build::build_scene(&constant, path)?,
+    ))
+}
+
 pub fn translucent_row(
     name: &str,
     translucent: &Scene,
@@ -178,25 +225,7 @@ pub fn translucent_row(
     spp: u32,
     repeats: usize,
 ) -> TranslucentRow {
-    let hidden = ProgressBar::hidden();
-    let time = |scene: &Scene| {
-        let mut best = (f64::INFINITY, 0.0);
-        for _ in 0..repeats.max(1) {
-            let out = render(
-                scene,
-                RenderOptions {
-                    spp,
-                    seed: scene.film.seed,
-                },
-                &hidden,
-            );
-            let t = out.stats.wall_time.as_secs_f64();
-            if t < best.0 {
-                best = (t, out.stats.rays_per_second());
-            }
-        }
-        best
-    };
+    let time = |scene: &Scene| best_time(scene, spp, repeats);
     let samples = (translucent.film.width * translucent.film.height) as f64 * spp as f64;
     let (tt, tr) = time(translucent);
     let (to, or) = time(opaque);

@@ -30,6 +30,7 @@ pub mod render;
 pub mod scene;
 pub mod stats;
 pub mod system;
+pub mod texture;
 
 pub use color::Rgb;
 pub use error::{Error, Result};

@@ -124,7 +124,7 @@ fn bad_model_parameters_name_the_field() {
         ),
         (
             "type = \"conductor\"\neta = [0.2, 0.9, 1.1]",
-            "needs `metal`, or both `eta` and `k`",
+            "needs `metal`, both `eta` and `k`, or `reflectance`",
         ),
         (
             "type = \"schlick\"\nc = [0.5, 0.5, 0.5]\nalpha = 0.5\nisotropy = 0.0",

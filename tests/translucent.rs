@@ -4,6 +4,7 @@ mod common;
 
 use common::{assert_matches, render_stats, scene_from, write};
 use glam::{Vec2, Vec3};
+use lucent::bssrdf::Local;
 
 const SIGMA_A: [f64; 3] = [0.002, 0.01, 0.04];
 const SIGMA_S_PRIME: [f64; 3] = [2.0, 2.5, 3.0];
@@ -314,7 +315,15 @@ fn probe_estimator_is_finite_and_non_negative_over_a_curved_mesh() {
         let n = lucent::math::square_to_uniform_sphere(s.next_2d());
         let entry = n * 4.99;
         let frame = lucent::math::Frame::from_normal(n);
-        let Some(probe) = ss.propose(entry, &frame, s.next_1d(), s.next_1d(), s.next_1d()) else {
+        let Some(probe) = ss.propose(
+            &Local::Uniform,
+            entry,
+            &frame,
+            s.next_1d(),
+            s.next_1d(),
+            s.next_1d(),
+            0.0,
+        ) else {
             continue;
         };
         accel.all_hits(
@@ -326,8 +335,8 @@ fn probe_estimator_is_finite_and_non_negative_over_a_curved_mesh() {
             let [a, b, c] = mesh.indices[h.triangle as usize].map(|k| mesh.positions[k as usize]);
             let p = a * (1.0 - h.b1 - h.b2) + b * h.b1 + c * h.b2;
             let ng = (b - a).cross(c - a).normalize();
-            let pdf = ss.pdf_mm2(entry, &frame, p, ng, hits.len());
-            let sp = ss.profile_rgb(entry, n, p, p.normalize());
+            let pdf = ss.pdf_mm2(&Local::Uniform, entry, &frame, p, ng, hits.len());
+            let sp = ss.profile_rgb(&Local::Uniform, entry, n, p, p.normalize());
             for v in sp {
                 let w = v / pdf;
                 assert!(

@@ -61,6 +61,18 @@ pub fn fresnel_conductor(cos_theta_i: f32, eta: f32, k: f32) -> f32 {
 }
 
 /// Schlick 1994, eq. 15: F(u) = f0 + (1 − f0)(1 − u)⁵, u = cos θ.
+/// The conductor (η = 1, k) whose normal-incidence reflectance is `r` per channel: at normal
+/// incidence the conductor Fresnel is ((η − 1)² + k²)/((η + 1)² + k²) (Born & Wolf, 14.2), so
+/// with η = 1 it is k²/(4 + k²) and k = 2√(r/(1 − r)) (the parametrization pbrt-v4's
+/// ConductorMaterial offers). r is kept below 0.9999, where k is still finite.
+pub fn conductor_for_reflectance(r: crate::color::Rgb) -> (crate::color::Rgb, crate::color::Rgb) {
+    let k = r.map(|r| {
+        let r = r.clamp(0.0, 0.9999);
+        2.0 * (r / (1.0 - r)).sqrt()
+    });
+    (crate::color::Rgb::WHITE, k)
+}
+
 pub fn fresnel_schlick(f0: f32, cos_theta: f32) -> f32 {
     let m = (1.0 - cos_theta.clamp(0.0, 1.0)).max(0.0);
     let m2 = m * m;
@@ -254,5 +266,14 @@ mod tests {
         let sin_t = (t.x * t.x + t.y * t.y).sqrt();
         assert!((theta_i.sin() - eta * sin_t).abs() < 1e-6 && t.z < 0.0);
         assert!((t.length() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn conductor_for_reflectance_reflects_it_at_normal_incidence() {
+        for r in [0.0f32, 0.04, 0.5, 0.9, 0.99] {
+            let (eta, k) = conductor_for_reflectance(crate::color::Rgb::splat(r));
+            let f = fresnel_conductor(1.0, eta.r, k.r);
+            assert!((f - r).abs() < 1e-5, "{r} {f}");
+        }
     }
 }

@@ -238,7 +238,8 @@ pub fn v_cavity_g1(w: Vec3, m: Vec3) -> f32 {
 pub struct Gaussian {
     pub m: f32,
     c: f32,
-    by_cos: Distribution1D,
+    /// Shared, so a textured material's per-hit copy does not copy the table.
+    by_cos: std::sync::Arc<Distribution1D>,
 }
 
 const GAUSSIAN_BINS: usize = 8192;
@@ -262,7 +263,7 @@ impl Gaussian {
         Gaussian {
             m,
             c,
-            by_cos: Distribution1D::new(&bins),
+            by_cos: std::sync::Arc::new(Distribution1D::new(&bins)),
         }
     }
 

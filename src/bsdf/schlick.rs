@@ -25,7 +25,7 @@ pub struct SchlickLayer {
     pub r: f32,
     pub p: f32,
     /// Azimuth sampling table ∝ A(cos φ) over [0, 2π).
-    azimuth: Distribution1D,
+    azimuth: std::sync::Arc<Distribution1D>,
 }
 
 const AZIMUTH_BINS: usize = 2048;
@@ -45,7 +45,7 @@ impl SchlickLayer {
             c,
             r: r.clamp(0.0, 1.0),
             p,
-            azimuth: Distribution1D::new(&bins),
+            azimuth: std::sync::Arc::new(Distribution1D::new(&bins)),
         }
     }
 

@@ -1,7 +1,7 @@
 //! The separable BSSRDF of translucent materials, after Jensen et al. 2001 and pbrt-v3
 //! (section 11.4): S(po, ωo, pi, ωi) = (1 − F(cos θo))·Sp(|po − pi|)·Sw(ωi), with the radial
 //! profile Sp from `profile` and the normalized Fresnel exit lobe
-//! Sw(ω) = (1 − F(cos θ))/(c π), c = 1 − 2·C1(1/η) (so that ∫Sw cos dω = 1).
+//! Sw(ω) = (1 − F(cos θ))/(c π), c = 1 − 2·C1(1/η) (so that ∫Sw cos dω = 1; C1 by quadrature).
 //!
 //! Probe sampling (King et al. 2013, "BSSRDF Importance Sampling", as in pbrt-v3): choose a
 //! projection axis (shading normal with probability ½, each tangent ¼), a colour channel and
@@ -9,10 +9,12 @@
 //! through the disk point along the axis. The BSSRDF never touches the BVH: the integrator
 //! traces the chord, and asks the BSSRDF for the combined density of whatever hit it chose.
 
+pub mod maps;
+
 use crate::color::Rgb;
 use crate::math::Frame;
 use crate::profile::Profile;
-use crate::profile::boundary::{fresnel_inside, fresnel_moment1_fit};
+use crate::profile::boundary::{fresnel_inside, fresnel_moment_exact};
 use glam::Vec3;
 
 /// Fraction of each channel's energy inside the probe sphere; the rest (0.1%) is not sampled.
@@ -29,7 +31,7 @@ pub struct Subsurface {
     pub scale_mm_per_unit: f64,
     /// Radius of the probe sphere per channel, mm.
     pub r_max_mm: [f64; 3],
-    /// c of the exit lobe: 1 − 2·C1(1/η) (Fresnel moment fit of d'Eon & Irving 2011).
+    /// c of the exit lobe: 1 − 2·C1(1/η), the first Fresnel moment by quadrature.
     c_exit: f64,
     /// A slab model: exits on the far side (normals opposed) use T(r) instead of R(r).
     pub slab: bool,
@@ -43,6 +45,16 @@ pub struct Subsurface {
     /// The medium per channel in mm⁻¹, when it is homogeneous (for the object's calibration
     /// walks; a layer stack has none).
     pub medium_per_mm: Option<[crate::profile::Coefficients; 3]>,
+    /// A textured medium's maps and profile tables (`maps`); `profile` is then unused.
+    pub maps: Option<Box<maps::SubsurfaceMaps>>,
+}
+
+/// The profile at one surface point: the material's one profile, or a textured medium's
+/// profile there.
+#[derive(Clone, Copy, Debug)]
+pub enum Local {
+    Uniform,
+    Mapped(maps::LocalProfile),
 }
 
 /// A segment for the integrator to trace, all of whose crossings with the object are
@@ -63,7 +75,9 @@ impl Subsurface {
         sigma_t_prime_per_mm: [f64; 3],
     ) -> Subsurface {
         let r_max_mm = [0, 1, 2].map(|c| profile.channels[c].r_max(CAPTURED_FRACTION));
-        let c_exit = 1.0 - 2.0 * fresnel_moment1_fit(1.0 / eta as f64);
+        // The exact moment, so that Sw integrates to 1: d'Eon & Irving's fit is 2e-3 off at
+        // η = 1, which made every exit 0.4% too bright there.
+        let c_exit = 1.0 - 2.0 * fresnel_moment_exact(1.0 / eta as f64, 1);
         Subsurface {
             profile,
             eta,
@@ -75,19 +89,43 @@ impl Subsurface {
             single: None,
             normalization: crate::scene::desc::Normalization::Object,
             medium_per_mm: None,
+            maps: None,
         }
     }
 
-    /// Proposes a probe chord at entry point `p` with shading frame `frame`, from explicit
-    /// random numbers: `u_axis` picks the axis (and, remapped, the channel), `u_r` the radius
-    /// and `u_phi` the angle in the disk. None if the channel reflects nothing.
+    /// The profile at a point of UV `uv` (`Local::Uniform` for an untextured medium).
+    #[inline]
+    pub fn at(&self, uv: glam::Vec2) -> Local {
+        match &self.maps {
+            None => Local::Uniform,
+            Some(m) => Local::Mapped(m.at(uv)),
+        }
+    }
+
+    pub fn is_mapped(&self) -> bool {
+        self.maps.is_some()
+    }
+
+    /// The probe sphere's radius per channel, mm.
+    pub fn probe_radius_mm(&self) -> [f64; 3] {
+        self.maps.as_ref().map_or(self.r_max_mm, |m| m.r_max_mm)
+    }
+
+    /// Proposes a probe chord at entry point `p` (whose profile is `local`) with shading frame
+    /// `frame`, from explicit random numbers: `u_axis` picks the axis (and, remapped, the
+    /// channel), `u_r` the radius and `u_phi` the angle in the disk; a textured medium's
+    /// `u_pick` chooses the mixture component and table row (`maps`). None if the channel
+    /// reflects nothing.
+    #[allow(clippy::too_many_arguments)]
     pub fn propose(
         &self,
+        local: &Local,
         p: Vec3,
         frame: &Frame,
         u_axis: f32,
         u_r: f32,
         u_phi: f32,
+        u_pick: f32,
     ) -> Option<ProbeSegment> {
         let (axis, rest) = if u_axis < 0.5 {
             (0, u_axis * 2.0)
@@ -102,9 +140,25 @@ impl Subsurface {
             1 => (frame.s, frame.t, frame.n),
             _ => (frame.t, frame.n, frame.s),
         };
-        let ch = &self.profile.channels[channel];
-        let r_mm = ch.sample_radius(u_r as f64 * CAPTURED_FRACTION)?.r_mm;
-        let r_max_mm = self.r_max_mm[channel];
+        let (r_mm, r_max_mm) = match (local, &self.maps) {
+            (Local::Mapped(lp), Some(m)) => {
+                let u = 2.0 * u_pick as f64;
+                let (component, u_row) = if u < 1.0 {
+                    (&lp.channels[channel], u)
+                } else {
+                    (&m.widest[channel], u - 1.0)
+                };
+                (
+                    m.family.sample(component, u_row, u_r as f64)?,
+                    m.r_max_mm[channel],
+                )
+            }
+            _ => {
+                let ch = &self.profile.channels[channel];
+                let r_mm = ch.sample_radius(u_r as f64 * CAPTURED_FRACTION)?.r_mm;
+                (r_mm, self.r_max_mm[channel])
+            }
+        };
         if !(r_mm < r_max_mm) {
             return None;
         }
@@ -124,7 +178,16 @@ impl Subsurface {
     /// among `hits` crossings yields the exit point `pi` with normal `ni`: the one-sample MIS
     /// combination over axes and channels, Σ P(axis)·P(channel)·p(r_axis)/(2π r_axis)·|ni·axis|,
     /// divided by the number of crossings.
-    pub fn pdf_mm2(&self, po: Vec3, frame: &Frame, pi: Vec3, ni: Vec3, hits: usize) -> f64 {
+    #[allow(clippy::too_many_arguments)]
+    pub fn pdf_mm2(
+        &self,
+        local: &Local,
+        po: Vec3,
+        frame: &Frame,
+        pi: Vec3,
+        ni: Vec3,
+        hits: usize,
+    ) -> f64 {
         let d = frame.to_local(po - pi).as_dvec3() * self.scale_mm_per_unit;
         let n = frame.to_local(ni).as_dvec3();
         // Distance of pi from each axis line through po.
@@ -134,14 +197,20 @@ impl Subsurface {
             (d.z * d.z + d.x * d.x).sqrt(),
         ];
         let n_axis = [n.z.abs(), n.x.abs(), n.y.abs()];
+        let r_max_mm = self.probe_radius_mm();
         let mut pdf = 0.0;
         for axis in 0..3 {
             for ch in 0..3 {
                 let r = r_proj[axis];
-                if r >= self.r_max_mm[ch] {
+                if r >= r_max_mm[ch] {
                     continue;
                 }
-                let radial = self.profile.channels[ch].pdf_radius(r) / CAPTURED_FRACTION;
+                let radial = match (local, &self.maps) {
+                    (Local::Mapped(lp), Some(m)) => {
+                        0.5 * (m.family.pdf(&lp.channels[ch], r) + m.family.pdf(&m.widest[ch], r))
+                    }
+                    _ => self.profile.channels[ch].pdf_radius(r) / CAPTURED_FRACTION,
+                };
                 let area = if r > 0.0 {
                     radial / (2.0 * std::f64::consts::PI * r)
                 } else {
@@ -155,9 +224,21 @@ impl Subsurface {
 
     /// Sp per mm² between an entry point (outward normal `n_in`) and an exit (outward normal
     /// `n_out`): R at their distance, or for slab models with the exit on the far side (normals
-    /// opposed), T at their lateral distance.
-    pub fn profile_rgb(&self, po: Vec3, n_in: Vec3, pi: Vec3, n_out: Vec3) -> [f64; 3] {
+    /// opposed), T at their lateral distance. A textured medium's profile is `at_light_entry`,
+    /// the profile at `pi`, where the light enters (`maps`).
+    pub fn profile_rgb(
+        &self,
+        at_light_entry: &Local,
+        po: Vec3,
+        n_in: Vec3,
+        pi: Vec3,
+        n_out: Vec3,
+    ) -> [f64; 3] {
         let d = pi - po;
+        if let (Local::Mapped(lp), Some(m)) = (at_light_entry, &self.maps) {
+            let d_mm = d.length() as f64 * self.scale_mm_per_unit;
+            return [0, 1, 2].map(|c| m.family.reflectance(&lp.channels[c], d_mm));
+        }
         if self.slab && n_in.dot(n_out) < 0.0 {
             let lateral = (d - n_in * d.dot(n_in)).length() as f64 * self.scale_mm_per_unit;
             return [0, 1, 2].map(|c| self.profile.channels[c].transmittance(lateral));
@@ -180,10 +261,15 @@ impl Subsurface {
         self.exit_lobe(cos_theta) * std::f32::consts::PI
     }
 
-    /// Per channel, the fraction that crosses `length` (scene units) unscattered, e^{−σt′ℓ}.
-    pub fn unscattered(&self, length: f32) -> [f64; 3] {
+    /// Per channel, the fraction that crosses `length` (scene units) unscattered, e^{−σt′ℓ},
+    /// with σt′ of the medium at the entry point.
+    pub fn unscattered(&self, local: &Local, length: f32) -> [f64; 3] {
         let l = length as f64 * self.scale_mm_per_unit;
-        self.sigma_t_prime_per_mm.map(|s| (-s * l).exp())
+        let sigma = match local {
+            Local::Mapped(lp) => lp.sigma_t_prime_per_mm,
+            Local::Uniform => self.sigma_t_prime_per_mm,
+        };
+        sigma.map(|s| (-s * l).exp())
     }
 
     /// The profile's total per channel (for the planner's summary and tests).
@@ -211,7 +297,7 @@ mod tests {
 
     #[test]
     fn exit_lobe_is_normalized() {
-        // ∫ Sw cos dω = 1 to the accuracy of the moment fit (a few 1e-3).
+        // ∫ Sw cos dω = 1 (the midpoint rule's error here is below 1e-6).
         let s = marble();
         let n = 20_000;
         let integral: f64 = (0..n)
@@ -220,7 +306,7 @@ mod tests {
                 s.exit_lobe(mu as f32) as f64 * mu * 2.0 * std::f64::consts::PI / n as f64
             })
             .sum();
-        assert!((integral - 1.0).abs() < 5e-3, "{integral}");
+        assert!((integral - 1.0).abs() < 1e-5, "{integral}");
     }
 
     #[test]
@@ -243,7 +329,7 @@ mod tests {
             for j in 0..nphi {
                 let phi = 2.0 * std::f64::consts::PI * (j as f64 + 0.5) / nphi as f64;
                 let pi = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, 0.0);
-                integral += s.pdf_mm2(Vec3::ZERO, &frame, pi, Vec3::Z, 1)
+                integral += s.pdf_mm2(&Local::Uniform, Vec3::ZERO, &frame, pi, Vec3::Z, 1)
                     * r
                     * (r1 - r0)
                     * (2.0 * std::f64::consts::PI / nphi as f64);
@@ -261,6 +347,8 @@ mod tests {
 pub struct Volume {
     pub layers: Vec<VolumeLayer>,
     pub scale_mm_per_unit: f64,
+    /// A textured medium: the walk simulates the medium at the point where it enters.
+    pub maps: Option<std::sync::Arc<maps::MediumMaps>>,
 }
 
 /// One layer of a `Volume`, per channel in mm⁻¹; one phase function for all channels, since
@@ -281,6 +369,23 @@ impl VolumeLayer {
 }
 
 impl Volume {
+    /// The medium a walk entering at UV `uv` simulates: the textured medium there (one layer),
+    /// or the material's layers.
+    pub fn layers_at(&self, uv: glam::Vec2) -> std::borrow::Cow<'_, [VolumeLayer]> {
+        match &self.maps {
+            None => std::borrow::Cow::Borrowed(&self.layers),
+            Some(m) => {
+                let c = m.coefficients_at(uv);
+                std::borrow::Cow::Owned(vec![VolumeLayer {
+                    sigma_a_per_mm: c.map(|c| c.sigma_a),
+                    sigma_s_per_mm: c.map(|c| c.sigma_s),
+                    g: m.g,
+                    thickness_mm: f64::INFINITY,
+                }])
+            }
+        }
+    }
+
     /// Depths of the internal interfaces below the surface, in mm.
     pub fn interface_depths_mm(&self) -> Vec<f64> {
         let mut depth = 0.0;

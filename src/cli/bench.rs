@@ -118,3 +118,42 @@ pub fn run_translucent(a: BenchTranslucentArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[derive(Args)]
+pub struct BenchTexturesArgs {
+    #[arg(default_values_t = ["scenes/skin-textured.toml".to_string(), "scenes/marble-veined.toml".to_string()])]
+    scenes: Vec<String>,
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    spp: u32,
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
+    repeats: u64,
+}
+
+/// Time per sample of textured scenes against the same scenes with each map's mean.
+pub fn run_textures(a: BenchTexturesArgs) -> Result<()> {
+    out!(
+        "{:28} {:>14} {:>14} {:>8}",
+        "scene",
+        "textured",
+        "constants",
+        "ratio"
+    );
+    for path in &a.scenes {
+        let (textured, constant) = lucent::bench::textured_and_constant(Path::new(path))?;
+        let samples = (textured.film.width * textured.film.height) as f64 * a.spp as f64;
+        // Alternate the two, so a change in the machine's speed touches both alike.
+        let (mut t, mut c) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..a.repeats {
+            t = t.min(lucent::bench::best_time(&textured, a.spp, 1).0);
+            c = c.min(lucent::bench::best_time(&constant, a.spp, 1).0);
+        }
+        out!(
+            "{:28} {:>11.0} ns {:>11.0} ns {:>7.3}x",
+            path,
+            t * 1e9 / samples,
+            c * 1e9 / samples,
+            t / c
+        );
+    }
+    Ok(())
+}

@@ -1,6 +1,7 @@
 //! The command line, one module per subcommand; each is a thin call into the library.
 
 pub mod accuracy;
+pub mod bake;
 pub mod bench;
 pub mod bsdf;
 pub mod compare;
@@ -49,6 +50,8 @@ pub enum Command {
     },
     /// Write a generated mesh as OBJ (the meshes lucent ships are made this way).
     Mesh(mesh::MeshArgs),
+    /// Evaluate a scene file's texture over UV and write it as a PNG (the bundled maps).
+    Bake(bake::BakeArgs),
     /// Print the measured overview table of the surface models (Montes & Ureña 2012 columns).
     BsdfTable(bsdf::BsdfTableArgs),
     /// Evaluate one surface model.
@@ -66,6 +69,8 @@ pub enum Command {
     Accuracy(accuracy::AccuracyArgs),
     /// Time per sample of translucent scenes against the same objects opaque.
     BenchTranslucent(bench::BenchTranslucentArgs),
+    /// Time per sample of textured scenes against the same scenes with each map's mean.
+    BenchTextures(bench::BenchTexturesArgs),
     /// Measure BVH build time, bare BVH throughput on the renderer's rays, and renderer speed.
     Bench(bench::BenchArgs),
 }
@@ -79,6 +84,7 @@ impl Command {
             Command::Compare(a) => return compare::run(a),
             Command::Harness { command } => return harness::run(command),
             Command::Mesh(a) => mesh::run(a),
+            Command::Bake(a) => bake::run(a),
             Command::Export { command } => export::run(command),
             Command::BsdfTable(a) => bsdf::run_table(a),
             Command::Bsdf { command } => bsdf::run(command),
@@ -86,6 +92,7 @@ impl Command {
             Command::ProfileBench => profile::run_bench(),
             Command::Accuracy(a) => accuracy::run(a),
             Command::BenchTranslucent(a) => bench::run_translucent(a),
+            Command::BenchTextures(a) => bench::run_textures(a),
             Command::Bench(a) => bench::run(a),
         }?;
         Ok(ExitCode::SUCCESS)

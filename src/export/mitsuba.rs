@@ -191,17 +191,24 @@ impl Writer<'_> {
                 metal,
                 eta,
                 k,
+                reflectance,
                 alpha,
                 alpha_y,
                 height_correlated,
                 distribution,
             } => {
-                let (eta, k) = match metal {
-                    Some(m) => {
+                let (eta, k) = match (metal, reflectance) {
+                    (_, Some(r)) => {
+                        let (e, k) = crate::bsdf::fresnel::conductor_for_reflectance(
+                            crate::color::Rgb::from_array(*r),
+                        );
+                        (e.to_array(), k.to_array())
+                    }
+                    (Some(m), None) => {
                         let (e, k) = crate::bsdf::metals::metal(m).expect("validated metal name");
                         (e.to_array(), k.to_array())
                     }
-                    None => (eta.expect("validated"), k.expect("validated")),
+                    (None, None) => (eta.expect("validated"), k.expect("validated")),
                 };
                 self.conductor(
                     &place,
@@ -470,6 +477,16 @@ pub fn export(
     let mut materials = std::collections::BTreeMap::new();
     for (name, m) in &desc.materials {
         if desc.objects.iter().any(|o| &o.material == name) {
+            if let Some((field, texture)) = desc.maps.get(name).and_then(|f| f.iter().next()) {
+                // Mitsuba 3 has bitmap textures, but not lucent's procedural ones, its UV
+                // conventions, or textured subsurface parameters: refuse rather than differ.
+                return Err(Error::input(
+                    scene_path,
+                    format!("field `materials.{name}.{field}`"),
+                    format!("it is texture `{texture}`, and the exporter writes numbers only"),
+                    "give the material numbers for the comparison",
+                ));
+            }
             materials.insert(name.clone(), w.material(name, m)?);
         }
     }

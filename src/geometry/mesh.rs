@@ -77,8 +77,64 @@ impl Mesh {
     }
 
     /// Unit icosphere (radius 1) with `subdivisions` levels of 4:1 splitting: 20·4^n triangles.
-    /// Normals are the exact sphere normals; UVs are longitude/latitude.
+    /// Normals are the exact sphere normals; UVs are longitude/latitude, with the vertices on
+    /// the seam and at the poles split so no triangle's UVs wrap (`split_uv_seam`).
     pub fn icosphere(subdivisions: u32) -> Mesh {
+        let mut mesh = Mesh::icosphere_welded(subdivisions);
+        mesh.split_uv_seam();
+        mesh
+    }
+
+    /// Gives the longitude/latitude UVs of a sphere-derived mesh an atlas without wrapping:
+    /// a triangle that spans the seam (u jumps by more than ½) gets copies of its vertices
+    /// with u + 1 on the low side, and a pole vertex (where u is undefined) gets per triangle a
+    /// copy with the mean u of the other two. Positions and normals are copied, so shading is
+    /// unchanged; call it after normals are final.
+    pub fn split_uv_seam(&mut self) {
+        let mut copies: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut copy = |mesh: &mut Mesh, i: u32, uv: Vec2| -> u32 {
+            *copies.entry((i, uv.x.to_bits())).or_insert_with(|| {
+                mesh.positions.push(mesh.positions[i as usize]);
+                if !mesh.normals.is_empty() {
+                    mesh.normals.push(mesh.normals[i as usize]);
+                }
+                mesh.uvs.push(uv);
+                (mesh.positions.len() - 1) as u32
+            })
+        };
+        for t in 0..self.indices.len() {
+            let tri = self.indices[t];
+            let uv = tri.map(|i| self.uvs[i as usize]);
+            let max_u = uv.iter().map(|v| v.x).fold(f32::MIN, f32::max);
+            // On the axis, where longitude is undefined (the UV's v is off 0 or 1 by f32
+            // rounding, so the position decides).
+            let pos = tri.map(|i| self.positions[i as usize]);
+            let on_axis = |k: usize| {
+                let p = pos[k];
+                Vec2::new(p.x, p.z).length() <= 1e-5 * p.length()
+            };
+            let mut new = tri;
+            let mut u = uv.map(|v| v.x);
+            if max_u - uv.iter().map(|v| v.x).fold(f32::MAX, f32::min) > 0.5 {
+                for k in 0..3 {
+                    if !on_axis(k) && uv[k].x < 0.5 {
+                        u[k] = uv[k].x + 1.0;
+                        new[k] = copy(self, tri[k], Vec2::new(u[k], uv[k].y));
+                    }
+                }
+            }
+            for k in 0..3 {
+                if on_axis(k) {
+                    let mean = 0.5 * (u[(k + 1) % 3] + u[(k + 2) % 3]);
+                    new[k] = copy(self, tri[k], Vec2::new(mean, uv[k].y));
+                }
+            }
+            self.indices[t] = new;
+        }
+    }
+
+    /// The icosphere with one vertex per position (its UVs wrap at the seam).
+    fn icosphere_welded(subdivisions: u32) -> Mesh {
         let t = (1.0 + 5.0f32.sqrt()) / 2.0;
         let mut positions: Vec<Vec3> = [
             [-1.0, t, 0.0],
@@ -205,7 +261,7 @@ impl Mesh {
     /// with a nose, brow ridge and cheeks as smooth bumps facing +z. Stands in for a scanned
     /// head in the skin scene.
     pub fn head(subdivisions: u32) -> Mesh {
-        let mut mesh = Mesh::icosphere(subdivisions);
+        let mut mesh = Mesh::icosphere_welded(subdivisions);
         let bump = |p: Vec3, centre: Vec3, width: f32, height: f32| {
             height * (-(p - centre).length_squared() / (width * width)).exp()
         };
@@ -227,6 +283,7 @@ impl Mesh {
             *p = q * (1.0 + r);
         }
         mesh.compute_smooth_normals();
+        mesh.split_uv_seam();
         mesh
     }
 
@@ -234,7 +291,7 @@ impl Mesh {
     /// base, a rounded body and a head, blended as one smooth surface by a radial profile of
     /// the height.
     pub fn figure(subdivisions: u32) -> Mesh {
-        let mut mesh = Mesh::icosphere(subdivisions);
+        let mut mesh = Mesh::icosphere_welded(subdivisions);
         for p in &mut mesh.positions {
             let y = p.y; // −1 (base) to 1 (crown)
             let h = 1.5 * y;
@@ -251,13 +308,14 @@ impl Mesh {
             *p = Vec3::new(p.x / len * r, h, p.z / len * r * 0.85);
         }
         mesh.compute_smooth_normals();
+        mesh.split_uv_seam();
         mesh
     }
 
     /// A smooth closed blob: an icosphere displaced along its normal by a few low-frequency
     /// waves. It stands in for a scanned figure in the bundled scenes.
     pub fn blob(subdivisions: u32) -> Mesh {
-        let mut mesh = Mesh::icosphere(subdivisions);
+        let mut mesh = Mesh::icosphere_welded(subdivisions);
         for p in &mut mesh.positions {
             let d = 0.18 * (3.0 * p.x + 1.0).sin() * (2.0 * p.y).cos()
                 + 0.12 * (4.0 * p.z + 2.0 * p.y).sin()
@@ -265,6 +323,7 @@ impl Mesh {
             *p *= 1.0 + d;
         }
         mesh.compute_smooth_normals();
+        mesh.split_uv_seam();
         mesh
     }
 }
@@ -281,6 +340,37 @@ mod tests {
                 a.dot(b.cross(c)) / 6.0
             })
             .sum()
+    }
+
+    #[test]
+    fn sphere_uvs_never_wrap_within_a_triangle() {
+        // After the split, every triangle's UVs span less than a quarter turn and cover the
+        // sphere's [0, 1] x [0, 1] chart once: their areas in UV sum to 1 less the poles'
+        // wedges.
+        for m in [Mesh::icosphere(4), Mesh::head(4), Mesh::blob(3)] {
+            let mut area = 0.0f64;
+            for t in &m.indices {
+                let [a, b, c] = t.map(|i| m.uvs[i as usize]);
+                let span = [a.x, b.x, c.x].iter().fold(f32::MIN, |x, &y| x.max(y))
+                    - [a.x, b.x, c.x].iter().fold(f32::MAX, |x, &y| x.min(y));
+                assert!(span < 0.25, "{a} {b} {c}");
+                area += 0.5 * ((b - a).perp_dot(c - a)).abs() as f64;
+            }
+            // Each pole's triangle fan leaves at most the polar strip down to the first ring.
+            let ring = |top: bool| {
+                m.positions
+                    .iter()
+                    .zip(&m.uvs)
+                    .filter(|(p, _)| Vec2::new(p.x, p.z).length() > 1e-5 * p.length())
+                    .map(|(_, uv)| if top { uv.y } else { 1.0 - uv.y })
+                    .fold(f32::MAX, f32::min) as f64
+            };
+            let strips = ring(true) + ring(false);
+            assert!(
+                area <= 1.0 + 1e-4 && area >= 1.0 - strips - 1e-3,
+                "UV area {area}, strips {strips}"
+            );
+        }
     }
 
     #[test]

@@ -180,6 +180,17 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         self.scene.intersect_skipping(ray, skip)
     }
 
+    /// The BSDF at `hit` if its material is textured (None otherwise: the caller's BSDF holds).
+    pub(super) fn textured_bsdf(
+        &self,
+        hit: &SurfaceHit,
+    ) -> Option<std::borrow::Cow<'a, crate::bsdf::Bsdf>> {
+        let scene: &'a crate::scene::Scene = self.scene;
+        let material = &scene.materials[scene.objects[hit.object as usize].material as usize];
+        material.maps.as_ref()?;
+        material.bsdf_at(hit.uv)
+    }
+
     pub(super) fn unoccluded(&mut self, ray: &Ray) -> bool {
         self.stats.shadow_rays += 1;
         self.observer.shadow(ray);
@@ -262,7 +273,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             let object = &scene.objects[si.object as usize];
             if let Some(light_index) = object.light {
                 if let Light::Area(area) = &scene.lights[light_index as usize] {
-                    let le = area.emitted(si.ng, -ray.dir);
+                    let le = area.emitted(si.ng, -ray.dir, si.uv);
                     if !le.is_black() {
                         let w = if prev_delta || !settings.light_sampling {
                             1.0
@@ -281,11 +292,12 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 break;
             }
             let material = &scene.materials[object.material as usize];
+            let bsdf = material.bsdf_at(si.uv);
             let Some(next) = (match (&material.subsurface, &material.volume) {
                 (Some(ss), _) => self.scatter_translucent(
                     &si,
                     -ray.dir,
-                    material.bsdf.as_ref(),
+                    bsdf.as_deref(),
                     ss,
                     &mut beta,
                     &mut l,
@@ -294,20 +306,15 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 (None, Some(volume)) => self.scatter_volume(
                     &si,
                     -ray.dir,
-                    material.bsdf.as_ref(),
+                    bsdf.as_deref(),
                     volume,
                     &mut beta,
                     &mut l,
                     sampler,
                 ),
-                (None, None) => self.scatter_surface(
-                    &si,
-                    -ray.dir,
-                    material.bsdf.as_ref(),
-                    &mut beta,
-                    &mut l,
-                    sampler,
-                ),
+                (None, None) => {
+                    self.scatter_surface(&si, -ray.dir, bsdf.as_deref(), &mut beta, &mut l, sampler)
+                }
             }) else {
                 break;
             };

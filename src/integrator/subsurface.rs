@@ -47,7 +47,8 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             let added = self.single_scattering(si, inside, length, ss, single, sampler);
             *l += *beta * added;
         }
-        let pass = ss.unscattered(length);
+        let local = ss.at(si.uv);
+        let pass = ss.unscattered(&local, length);
         let p_pass = ((pass[0] + pass[1] + pass[2]) / 3.0) as f32;
         if p_pass > 0.0 && sampler.next_1d() < p_pass {
             let far = self.scene.surface(&far_hit?);
@@ -56,6 +57,8 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             }
             *beta *= Rgb::new(pass[0] as f32, pass[1] as f32, pass[2] as f32) / p_pass;
             let far_frame = Frame::from_normal(outward(far.ns));
+            let far_bsdf = self.textured_bsdf(&far);
+            let boundary = far_bsdf.as_deref().unwrap_or(boundary);
             let out = boundary.sample(
                 far_frame.to_local(-inside),
                 sampler.next_1d(),
@@ -85,13 +88,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         }
 
         // Probe for an exit point: the chord the material proposes, traced here.
-        let probe = ss.propose(
-            si.p,
-            &frame,
-            sampler.next_1d(),
-            sampler.next_1d(),
-            sampler.next_1d(),
-        )?;
+        let (u_axis, u_r, u_phi) = (sampler.next_1d(), sampler.next_1d(), sampler.next_1d());
+        let u_pick = if ss.is_mapped() {
+            sampler.next_1d()
+        } else {
+            0.0
+        };
+        let probe = ss.propose(&local, si.p, &frame, u_axis, u_r, u_phi, u_pick)?;
         self.stats.probe_rays += 1;
         let chord = Ray::new(probe.origin, probe.dir, probe.length);
         let object = si.object;
@@ -113,8 +116,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         self.stats.exits_found += 1;
         let n_out = outward(exit.ns);
         let ng_out = outward(exit.ng);
-        let pdf = ss.pdf_mm2(si.p, &frame, exit.p, ng_out, count);
-        let sp = ss.profile_rgb(si.p, frame.n, exit.p, n_out);
+        let pdf = ss.pdf_mm2(&local, si.p, &frame, exit.p, ng_out, count);
+        let at_light_entry = if ss.is_mapped() {
+            ss.at(exit.uv)
+        } else {
+            local
+        };
+        let sp = ss.profile_rgb(&at_light_entry, si.p, frame.n, exit.p, n_out);
         if !(pdf > 0.0) {
             return None;
         }

@@ -51,9 +51,10 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         };
         let outward = |n: Vec3| if flipped { -n } else { n };
         let mm = volume.scale_mm_per_unit;
+        let layers = volume.layers_at(si.uv);
         // The layer the walk is in (0 just under the surface).
         let mut k = 0usize;
-        let mut sigma_t = volume.layers[0].sigma_t_per_mm();
+        let mut sigma_t = layers[0].sigma_t_per_mm();
         let hero = ((sampler.next_1d() * 3.0) as usize).min(2);
         // f_c / p_hero and p_k / p_hero of the walk so far, rescaled together (their ratio is
         // what counts); the walk's throughput is beta_in·f_c / mean(r).
@@ -129,7 +130,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 // so that neither under- nor overflows alone.
                 for c in 0..3 {
                     let e = (-(sigma_t[c] - sh) * t_mm).exp();
-                    f[c] *= volume.layers[k].sigma_s_per_mm[c] / sh * e;
+                    f[c] *= layers[k].sigma_s_per_mm[c] / sh * e;
                     r[c] *= sigma_t[c] / sh * e;
                 }
                 rescale(&mut f, &mut r);
@@ -153,7 +154,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 }
                 let x = ray.origin + ray.dir * (t_mm / mm) as f32;
                 let cos = crate::reference::random_walk::sample_hg_cos(
-                    volume.layers[k].g,
+                    layers[k].g,
                     sampler.next_1d() as f64,
                 ) as f32;
                 let phi = 2.0 * std::f32::consts::PI * sampler.next_1d();
@@ -190,8 +191,8 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 } else {
                     interface - 1
                 };
-                k = k.min(volume.layers.len() - 1);
-                sigma_t = volume.layers[k].sigma_t_per_mm();
+                k = k.min(layers.len() - 1);
+                sigma_t = layers[k].sigma_t_per_mm();
                 ray = Ray::new(wall.p, dir, f32::INFINITY);
                 skip = hit.triangle;
                 last_wall = None;
@@ -203,6 +204,9 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             // total internal reflection out through the facet it came from).
             let ng_out = outward(wall.ng);
             let wall_frame = Frame::from_normal(ng_out);
+            // A textured boundary (a roughness map) is evaluated where the walk meets it.
+            let wall_bsdf = self.textured_bsdf(&wall);
+            let boundary = wall_bsdf.as_deref().unwrap_or(boundary);
             let wo_local = wall_frame.to_local(-dir);
             if boundary.flags().has_non_delta() {
                 // Next-event estimation through a rough boundary: the wall is an ordinary

@@ -16,6 +16,8 @@ pub struct AreaLight {
     normals: Vec<Vec3>,
     by_area: Distribution1D,
     area: f32,
+    /// A radiance texture and each triangle's vertex UVs; `radiance` is then its mean.
+    map: Option<(std::sync::Arc<crate::texture::Texture>, Vec<[Vec2; 3]>)>,
 }
 
 impl AreaLight {
@@ -38,6 +40,29 @@ impl AreaLight {
             triangles,
             normals,
             area,
+            map: None,
+        }
+    }
+
+    /// Emits `texture`'s value at each point instead of a constant; `uvs` are the triangles'
+    /// vertex UVs. The light's power (for choosing among lights) uses the texture's mean.
+    pub fn with_radiance_map(
+        mut self,
+        texture: std::sync::Arc<crate::texture::Texture>,
+        uvs: Vec<[Vec2; 3]>,
+    ) -> Self {
+        assert_eq!(uvs.len(), self.triangles.len());
+        self.radiance = texture.mean();
+        self.map = Some((texture, uvs));
+        self
+    }
+
+    /// The radiance at a point of UV `uv`.
+    #[inline]
+    fn radiance_at(&self, uv: Vec2) -> Rgb {
+        match &self.map {
+            Some((t, _)) => t.eval(uv),
+            None => self.radiance,
         }
     }
 
@@ -45,10 +70,10 @@ impl AreaLight {
         self.area
     }
 
-    /// Radiance leaving a point with front normal `n` in direction `w`.
-    pub fn emitted(&self, n: Vec3, w: Vec3) -> Rgb {
+    /// Radiance leaving a point of UV `uv` with front normal `n` in direction `w`.
+    pub fn emitted(&self, n: Vec3, w: Vec3, uv: Vec2) -> Rgb {
         if self.two_sided || n.dot(w) > 0.0 {
-            self.radiance
+            self.radiance_at(uv)
         } else {
             Rgb::BLACK
         }
@@ -77,7 +102,14 @@ impl AreaLight {
         let distance = dist2.sqrt();
         let wi = d / distance;
         let n = self.normals[i];
-        let li = self.emitted(n, -wi);
+        let uv = match &self.map {
+            Some((_, uvs)) => {
+                let [ta, tb, tc] = uvs[i];
+                ta * (1.0 - b1 - b2) + tb * b1 + tc * b2
+            }
+            None => Vec2::ZERO,
+        };
+        let li = self.emitted(n, -wi, uv);
         let pdf = self.pdf_solid_angle(distance, wi, n);
         if li.is_black() || pdf == 0.0 || !pdf.is_finite() {
             return None;

@@ -11,6 +11,7 @@ pub mod better_dipole;
 pub mod boundary;
 pub mod burley;
 pub mod dipole;
+pub mod family;
 pub mod gaussians;
 pub mod hankel;
 pub mod layered;

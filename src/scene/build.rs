@@ -45,8 +45,16 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     let plan = crate::plan::EffectPlan::for_scene(desc);
     let mut materials = Vec::new();
     let mut material_index = HashMap::new();
-    let mut emitters: HashMap<u32, (Rgb, bool)> = HashMap::new();
+    let mut emitters: HashMap<u32, (Rgb, bool, Option<std::sync::Arc<crate::texture::Texture>>)> =
+        HashMap::new();
+    let mut loader = super::texture_load::TextureLoader::new(desc, scene_path);
+    // Per material, whether a texture varies over it (its meshes then need UVs).
+    let mut textured = Vec::new();
+    let mut warnings = Vec::new();
     for (name, m) in &desc.materials {
+        let bound = super::texture_load::bind_material(&mut loader, name, m)?;
+        let m = &bound.desc;
+        textured.push(bound.is_textured());
         if let MaterialDesc::Emitter {
             radiance,
             two_sided,
@@ -54,7 +62,11 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
         {
             emitters.insert(
                 materials.len() as u32,
-                (Rgb::from_array(*radiance), *two_sided),
+                (
+                    Rgb::from_array(*radiance),
+                    *two_sided,
+                    bound.emission.clone(),
+                ),
             );
         }
         let bsdf = bsdf_from_desc(m);
@@ -68,21 +80,41 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             .iter()
             .any(|(n, model, _)| n == name && *model == crate::profile::ModelKind::RandomWalk);
         let volume = if walked {
-            Some(Box::new(
-                volume_from_desc(m, desc.scale_mm_per_unit).map_err(|e| {
-                    Error::input(
-                        scene_path,
-                        format!("field `materials.{name}`"),
-                        e,
-                        "give the random walk a medium: a preset, coefficients, or layers",
-                    )
-                })?,
-            ))
+            let mut v = volume_from_desc(m, desc.scale_mm_per_unit).map_err(|e| {
+                Error::input(
+                    scene_path,
+                    format!("field `materials.{name}`"),
+                    e,
+                    "give the random walk a medium: a preset, coefficients, or layers",
+                )
+            })?;
+            if let (Some(p), MaterialDesc::Translucent { g, .. }) = (&bound.medium, m) {
+                v.maps = Some(std::sync::Arc::new(crate::bssrdf::maps::MediumMaps::new(
+                    p.clone(),
+                    *g as f64,
+                    translucent_ior(m) as f64,
+                )));
+            }
+            Some(Box::new(v))
         } else {
             None
         };
+        if let (Some(_), MaterialDesc::Translucent { normalization, .. }) = (&bound.medium, m)
+            && planned
+            && *normalization != crate::scene::desc::Normalization::HalfSpace
+        {
+            warnings.push(format!(
+                "materials.{name}: a textured medium keeps the half-space normalization (the object calibration is per medium)"
+            ));
+        }
         let subsurface = (if planned {
-            subsurface_from_desc(m, desc.scale_mm_per_unit)
+            match &bound.medium {
+                Some(p) => {
+                    super::materials::textured_subsurface(m, p.clone(), desc.scale_mm_per_unit)
+                        .map(Some)
+                }
+                None => subsurface_from_desc(m, desc.scale_mm_per_unit),
+            }
         } else {
             Ok(None)
         })
@@ -101,6 +133,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             bsdf,
             subsurface,
             volume,
+            maps: bound.surface,
         });
     }
 
@@ -109,8 +142,10 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     let mut lights = Vec::new();
     let mut stats = LoadStats {
         inputs: vec![scene_path.to_path_buf()],
+        warnings,
         ..LoadStats::default()
     };
+    stats.inputs.extend(loader.files.iter().cloned());
     for (i, o) in desc.objects.iter().enumerate() {
         let name = o.name.clone().unwrap_or_else(|| format!("objects[{i}]"));
         let mesh_file = o.file.as_deref().map(|f| base.join(f));
@@ -174,6 +209,17 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             ));
         }
         let material = material_index[&o.material];
+        if textured[material as usize] && mesh.uvs.len() != mesh.positions.len() {
+            return Err(Error::input(
+                &file,
+                format!("object `{name}`"),
+                format!(
+                    "material `{}` is textured, and the mesh has no texture coordinates",
+                    o.material
+                ),
+                "give the mesh UVs (vt lines in the OBJ), or the material numbers",
+            ));
+        }
         let object_id = objects.len() as u32;
         let vertex_base = geometry.positions.len() as u32;
         let first_triangle = geometry.indices.len();
@@ -197,7 +243,8 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             .triangle_interface
             .extend(std::iter::repeat_n(0, mesh.indices.len()));
 
-        let light = emitters.get(&material).map(|&(radiance, two_sided)| {
+        let light = emitters.get(&material).map(|(radiance, two_sided, map)| {
+            let (radiance, two_sided) = (*radiance, *two_sided);
             let tris: Vec<[Vec3; 3]> = geometry.indices[first_triangle..]
                 .iter()
                 .map(|t| t.map(|k| geometry.positions[k as usize]))
@@ -211,9 +258,15 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
                     if ng.dot(ns) < 0.0 { -ng } else { ng }
                 })
                 .collect();
-            lights.push(Light::Area(AreaLight::new(
-                radiance, two_sided, tris, normals,
-            )));
+            let mut area = AreaLight::new(radiance, two_sided, tris, normals);
+            if let Some(texture) = map {
+                let uvs = geometry.indices[first_triangle..]
+                    .iter()
+                    .map(|t| t.map(|k| geometry.uvs[k as usize]))
+                    .collect();
+                area = area.with_radiance_map(texture.clone(), uvs);
+            }
+            lights.push(Light::Area(area));
             (lights.len() - 1) as u32
         });
         // A layered walk's interfaces: the mesh moved inwards along its (outward) vertex

@@ -19,6 +19,12 @@ pub struct SceneDesc {
     pub objects: Vec<ObjectDesc>,
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    /// Textures that material parameters name instead of giving numbers.
+    #[serde(default)]
+    pub textures: BTreeMap<String, super::textures::TextureDesc>,
+    /// Which material parameters are textures (found by the parser; see `scene::textures`).
+    #[serde(skip)]
+    pub maps: super::textures::MaterialMaps,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -110,8 +116,9 @@ pub enum MaterialDesc {
         #[serde(default)]
         distribution: MicrofacetKind,
     },
-    /// Metal with the exact conductor Fresnel: a named `metal` or explicit `eta` and `k`;
-    /// smooth for alpha = 0, GGX otherwise.
+    /// Metal with the exact conductor Fresnel: a named `metal`, explicit `eta` and `k`, or a
+    /// normal-incidence `reflectance` (η = 1 and the k that reflects it); smooth for
+    /// alpha = 0, GGX otherwise.
     Conductor {
         #[serde(default)]
         metal: Option<String>,
@@ -119,6 +126,8 @@ pub enum MaterialDesc {
         eta: Option<[f32; 3]>,
         #[serde(default)]
         k: Option<[f32; 3]>,
+        #[serde(default)]
+        reflectance: Option<[f32; 3]>,
         #[serde(default)]
         alpha: f32,
         #[serde(default)]

@@ -79,14 +79,18 @@ pub fn bsdf_from_desc(m: &MaterialDesc) -> Option<Bsdf> {
             metal,
             eta,
             k,
+            reflectance,
             alpha,
             alpha_y,
             height_correlated,
             distribution,
         } => {
-            let (eta, k) = match metal {
-                Some(name) => crate::bsdf::metals::metal(name)?,
-                None => (Rgb::from_array((*eta)?), Rgb::from_array((*k)?)),
+            let (eta, k) = match (metal, reflectance) {
+                (_, Some(r)) => {
+                    crate::bsdf::fresnel::conductor_for_reflectance(Rgb::from_array(*r))
+                }
+                (Some(name), None) => crate::bsdf::metals::metal(name)?,
+                (None, None) => (Rgb::from_array((*eta)?), Rgb::from_array((*k)?)),
             };
             reflector(
                 Fresnel::Conductor { eta, k },
@@ -360,5 +364,50 @@ pub fn volume_from_desc(
     Ok(crate::bssrdf::Volume {
         layers,
         scale_mm_per_unit,
+        maps: None,
     })
+}
+
+/// The subsurface term of a textured translucent material: the profile at the maps' means (for
+/// the summary), and the family of profiles the maps select from (`bssrdf::maps`).
+pub fn textured_subsurface(
+    m: &MaterialDesc,
+    params: crate::bssrdf::maps::MediumParams,
+    scale_mm_per_unit: f64,
+) -> std::result::Result<crate::bssrdf::Subsurface, String> {
+    use crate::bssrdf::maps::{MediumMaps, SubsurfaceMaps};
+    let MaterialDesc::Translucent {
+        model,
+        g,
+        single_scattering,
+        thickness_mm,
+        ..
+    } = m
+    else {
+        return Err("not a translucent material".into());
+    };
+    if *single_scattering {
+        return Err("single scattering is not computed for textured media (its once-scattered split is per medium)".into());
+    }
+    if thickness_mm.is_some() {
+        return Err("a textured medium is a half-space: slab thickness does not apply".into());
+    }
+    let eta = translucent_ior(m) as f64;
+    let family = crate::profile::family::ProfileFamily::new(*model, *g as f64, eta)?;
+    let medium = MediumMaps::new(params, *g as f64, eta);
+    if let crate::bssrdf::maps::MediumParams::ReflectanceMfp { rd, .. } = &medium.params {
+        let hi = rd.range().1.max_component() as f64;
+        if hi > medium.max_rd() {
+            return Err(format!(
+                "the reflectance map reaches {hi:.4}, above the {:.4} diffusion reflects at ior {eta}",
+                medium.max_rd()
+            ));
+        }
+    }
+    let mut ss = subsurface_from_desc(m, scale_mm_per_unit)?.ok_or("not a translucent material")?;
+    ss.maps = Some(Box::new(SubsurfaceMaps::new(medium, family)));
+    // The object calibration and the surface renormalization are per medium (`reach`).
+    ss.normalization = super::desc::Normalization::HalfSpace;
+    ss.medium_per_mm = None;
+    Ok(ss)
 }

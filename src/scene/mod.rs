@@ -4,6 +4,8 @@
 pub mod build;
 pub mod desc;
 pub mod materials;
+pub mod texture_load;
+pub mod textures;
 pub mod validate;
 
 use crate::accel::{Accel, Hit, Ray};
@@ -44,6 +46,25 @@ pub struct Material {
     pub subsurface: Option<Box<crate::bssrdf::Subsurface>>,
     /// A translucent material simulated by the volumetric random walk instead of a profile.
     pub volume: Option<Box<crate::bssrdf::Volume>>,
+    /// Textures on the BSDF's parameters (none for most materials).
+    pub maps: Option<crate::texture::surface::SurfaceMaps>,
+}
+
+impl Material {
+    /// The BSDF at a point of UV `uv`: the material's own, or for a textured material a copy
+    /// with the maps' values there.
+    #[inline]
+    pub fn bsdf_at(&self, uv: Vec2) -> Option<std::borrow::Cow<'_, Bsdf>> {
+        let bsdf = self.bsdf.as_ref()?;
+        Some(match &self.maps {
+            None => std::borrow::Cow::Borrowed(bsdf),
+            Some(maps) => {
+                let mut b = bsdf.clone();
+                maps.apply(&mut b, uv);
+                std::borrow::Cow::Owned(b)
+            }
+        })
+    }
 }
 
 #[derive(Clone, Debug)]

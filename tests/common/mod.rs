@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use indicatif::ProgressBar;
 use lucent::image::Image;
 use lucent::render::{RenderOptions, RenderOutput, render};

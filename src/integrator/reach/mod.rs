@@ -398,7 +398,8 @@ fn for_each_exit(
     let frame = Frame::from_normal(n);
     for _ in 0..probes {
         let (ua, ur, uphi) = (rng.next_1d(), rng.next_1d(), rng.next_1d());
-        let Some(probe) = ss.propose(p, &frame, ua, ur, uphi) else {
+        let Some(probe) = ss.propose(&crate::bssrdf::Local::Uniform, p, &frame, ua, ur, uphi, 0.0)
+        else {
             continue;
         };
         let chord = crate::accel::Ray::new(probe.origin, probe.dir, probe.length);
@@ -409,11 +410,18 @@ fn for_each_exit(
         );
         for hit in hits.iter() {
             let exit = scene.surface(hit);
-            let pdf = ss.pdf_mm2(p, &frame, exit.p, exit.ng, 1);
+            let pdf = ss.pdf_mm2(
+                &crate::bssrdf::Local::Uniform,
+                p,
+                &frame,
+                exit.p,
+                exit.ng,
+                1,
+            );
             if !(pdf > 0.0) {
                 continue;
             }
-            let sp = ss.profile_rgb(p, n, exit.p, exit.ns);
+            let sp = ss.profile_rgb(&crate::bssrdf::Local::Uniform, p, n, exit.p, exit.ns);
             f(&exit, sp.map(|v| v / pdf));
         }
     }

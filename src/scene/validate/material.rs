@@ -53,11 +53,23 @@ impl MaterialDesc {
                 metal,
                 eta,
                 k,
+                reflectance,
                 alpha: a,
                 alpha_y,
                 ..
             } => {
+                if let Some(r) = reflectance {
+                    if metal.is_some() || eta.is_some() || k.is_some() {
+                        return Err(c.fail(
+                            &place("reflectance"),
+                            "reflectance and a metal or eta/k are both given".into(),
+                            "give one of: metal; eta with k; reflectance",
+                        ));
+                    }
+                    c.unit3(&place("reflectance"), *r)?;
+                }
                 match (metal, eta, k) {
+                    _ if reflectance.is_some() => {}
                     (Some(m), None, None) => {
                         if crate::bsdf::metals::metal(m).is_none() {
                             return Err(c.fail(
@@ -88,9 +100,9 @@ impl MaterialDesc {
                     _ => {
                         return Err(c.fail(
                             &place("metal"),
-                            "a conductor needs `metal`, or both `eta` and `k`".into(),
+                            "a conductor needs `metal`, both `eta` and `k`, or `reflectance`".into(),
                             &format!(
-                                "set metal to one of {:?}, or give eta and k per channel",
+                                "set metal to one of {:?}, give eta and k per channel, or a reflectance",
                                 crate::bsdf::metals::NAMES
                             ),
                         ));

@@ -141,7 +141,9 @@ pub const MAX_DEPTH: u32 = 10_000;
 impl SceneDesc {
     /// Parses TOML; syntax, unknown fields and wrong types are reported with line and column.
     pub fn parse(text: &str, file: &Path) -> Result<SceneDesc> {
-        let desc: SceneDesc = toml::from_str(text).map_err(|e| {
+        let (text, maps) = super::textures::extract_references(text);
+        let text = text.as_str();
+        let mut desc: SceneDesc = toml::from_str(text).map_err(|e| {
             let place = match e.span() {
                 Some(span) => {
                     let before = &text[..span.start.min(text.len())];
@@ -158,6 +160,7 @@ impl SceneDesc {
                 "correct the TOML there (the format is documented in scenes/README.md)",
             )
         })?;
+        desc.maps = maps;
         desc.validate(file)?;
         Ok(desc)
     }
@@ -240,6 +243,7 @@ impl SceneDesc {
         for (name, m) in &self.materials {
             m.validate(&c, &format!("materials.{name}"))?;
         }
+        super::textures::validate(self, file)?;
         for (i, o) in self.objects.iter().enumerate() {
             let place = |f: &str| format!("objects[{i}].{f}");
             if !self.materials.contains_key(&o.material) {
