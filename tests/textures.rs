@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_matches, render_with, scene_from, write};
+use common::{assert_matches, render_with, scene_from};
 use glam::{Vec2, Vec3};
 use lucent::scene::Scene;
 use std::path::Path;
@@ -223,16 +223,17 @@ fn beyond_line(r_of: &dyn Fn(f64) -> f64, s: f64, r_end: f64) -> f64 {
         .sum()
 }
 
-#[test]
-fn a_two_valued_reflectance_map_matches_each_side_and_blends_over_the_profile_width() {
+/// The seam between Rd `rd_a` (z < 0) and `rd_b` (z > 0), for each of `modes` of `profile_at`.
+fn check_seam(rd_a: f64, rd_b: f64, modes: &[&str]) {
     // A translucent block 200 mm wide (its sides, lit too, are far beyond the profiles'
     // reach; normalized diffusion, index-matched so no Fresnel enters) whose top face is two
-    // media: Rd 0.2 for z < 0, 0.8 for z > 0, mean free path 1 mm. Under a
+    // media: Rd_a for z < 0, Rd_b for z > 0, mean free path 1 mm. Under a
     // uniform sky of radiance L the transmitted irradiance is πL everywhere, and with the
     // profile of the point where light enters, the radiance at distance s from the seam on
     // side B is L·(Rd_B − E_B(s) + E_A(s)), E the energy each side's profile puts beyond the
     // seam: far from it each side's uniform result L·Rd, and a blend over the profiles' width
-    // across it. Checked per pixel column against that integral of the model's own profiles.
+    // across it. Checked per pixel against that integral of the model's own profiles, and the
+    // same for the profile read at the exit (a step) and the average of the two.
     let dir = tempfile::tempdir().unwrap();
     let text = r#"
 scale_mm_per_unit = 1.0
@@ -244,13 +245,13 @@ fov_deg = 2.4
 [film]
 width = 96
 height = 8
-spp = 512
+spp = 256
 [integrator]
 max_depth = 1
 [textures.halves]
 type = "checkerboard"
-even = [0.2, 0.2, 0.2]
-odd = [0.8, 0.8, 0.8]
+even = [RD_A, RD_A, RD_A]
+odd = [RD_B, RD_B, RD_B]
 uv_scale = [2.0, 1.0]
 [materials.block]
 type = "translucent"
@@ -259,6 +260,7 @@ reflectance = "halves"
 mfp_mm = [1.0, 1.0, 1.0]
 model = "burley"
 normalization = "half-space"
+profile_at = "PROFILE_AT"
 [[objects]]
 shape = "box"
 material = "block"
@@ -267,48 +269,69 @@ scale = [200.0, 40.0, 200.0]
 [[lights]]
 type = "environment"
 radiance = [1.0, 1.0, 1.0]
-"#;
-    let scene = scene_from(dir.path(), text);
+"#
+    .replace("RD_A", &rd_a.to_string())
+    .replace("RD_B", &rd_b.to_string());
     let profile =
         |rd: f64| lucent::profile::burley::Burley::from_albedo(rd, 1.0, Default::default());
-    let (a, b) = (profile(0.2), profile(0.8));
+    let (a, b) = (profile(rd_a), profile(rd_b));
     let r_end = 60.0 * b.d_mm;
     let expected_at = |z: f64| {
         let (near, far, rd) = if z > 0.0 {
-            (&b, &a, 0.8)
+            (&b, &a, rd_b)
         } else {
-            (&a, &b, 0.2)
+            (&a, &b, rd_a)
         };
         rd - beyond_line(&|r| near.reflectance(r), z, r_end)
             + beyond_line(&|r| far.reflectance(r), z, r_end)
     };
-    let mut pixels = Vec::new();
-    for y in 0..8 {
-        for x in 0..96 {
-            // The pixel's mean over its footprint (8 points across, the profile varies
-            // along z only).
-            let e: f64 = (0..8)
-                .map(|k| {
-                    let p = on_floor(&scene, x as f32 + (k as f32 + 0.5) / 8.0, y as f32 + 0.5);
-                    expected_at(p.z as f64)
-                })
-                .sum::<f64>()
-                / 8.0;
-            pixels.push((x, y, [e; 3], 0.0));
+    // Where light leaves (the exit's own medium): ∫R_x dA = Rd(x), a step at the seam; both:
+    // the average of the two profiles, so of the two predictions.
+    let step = |z: f64| if z > 0.0 { rd_b } else { rd_a };
+    let both = |z: f64| 0.5 * (expected_at(z) + step(z));
+    let predictions: [(&str, &dyn Fn(f64) -> f64); 3] =
+        [("entry", &expected_at), ("exit", &step), ("both", &both)];
+    for (at, expected_at) in predictions.into_iter().filter(|(at, _)| modes.contains(at)) {
+        let scene = scene_from(dir.path(), &text.replace("PROFILE_AT", at));
+        let mut pixels = Vec::new();
+        for y in 0..8 {
+            for x in 0..96 {
+                // The pixel's mean over its footprint (8 points across, the profile varies
+                // along z only).
+                let e: f64 = (0..8)
+                    .map(|k| {
+                        let p = on_floor(&scene, x as f32 + (k as f32 + 0.5) / 8.0, y as f32 + 0.5);
+                        expected_at(p.z as f64)
+                    })
+                    .sum::<f64>()
+                    / 8.0;
+                pixels.push((x, y, [e; 3], 0.0));
+            }
         }
+        // The seam must lie inside the view, with a few profile widths each side.
+        let z0 = on_floor(&scene, 0.0, 4.0).z;
+        let z1 = on_floor(&scene, 96.0, 4.0).z;
+        assert!(z0.min(z1) < -8.0 && z0.max(z1) > 8.0, "{z0} {z1}");
+        // Model tolerance: the captured fraction (0.1%) and the f32 profile lookups.
+        assert_matches(
+            &scene,
+            256,
+            &pixels,
+            2e-3,
+            &format!("seam, profile at {at}"),
+        );
     }
-    // The seam must lie inside the view, with a few profile widths each side.
-    let z0 = on_floor(&scene, 0.0, 4.0).z;
-    let z1 = on_floor(&scene, 96.0, 4.0).z;
-    assert!(z0.min(z1) < -8.0 && z0.max(z1) > 8.0, "{z0} {z1}");
-    // Model tolerance: the captured fraction (0.1%) and the f32 profile lookups.
-    assert_matches(
-        &scene,
-        512,
-        &pixels,
-        3e-3,
-        "seam of a two-valued reflectance map",
-    );
+}
+
+#[test]
+fn a_two_valued_reflectance_map_matches_each_side_and_blends_over_the_profile_width() {
+    check_seam(0.2, 0.8, &["entry", "exit", "both"]);
+}
+
+#[test]
+fn close_media_sampled_by_the_widest_profile_alone_blend_the_same_way() {
+    // Profiles within 2x of each other in reach: the probe draws from the widest alone.
+    check_seam(0.6, 0.7, &["entry"]);
 }
 
 #[test]
@@ -403,5 +426,65 @@ fn samplers_of_textured_bsdfs_match_their_densities() {
             40 + i as u64,
         );
         assert!(outcome.passes(alpha), "{name}: {outcome:?}");
+    }
+}
+
+#[test]
+fn a_textured_random_walk_simulates_the_medium_of_its_entry_point() {
+    // A checkerboard whose two squares hold the same medium: the walk of the textured material
+    // reads it at each entry point and must render what the plain material renders (the same
+    // random numbers; only the inversion of Rd differs, by its table's 1e-4).
+    let scene = |rd: &str| {
+        format!(
+            r#"
+scale_mm_per_unit = 1.0
+[camera]
+position = [0.0, 0.0, 30.0]
+target = [0.0, 0.0, 0.0]
+fov_deg = 25.0
+[film]
+width = 24
+height = 24
+spp = 16
+[integrator]
+max_depth = 64
+[textures.same]
+type = "checkerboard"
+even = [0.7, 0.5, 0.3]
+odd = [0.7, 0.5, 0.3]
+uv_scale = [8.0, 4.0]
+[materials.m]
+type = "translucent"
+model = "random-walk"
+ior = 1.4
+reflectance = {rd}
+mfp_mm = [0.5, 0.4, 0.3]
+[[objects]]
+shape = "sphere"
+material = "m"
+scale = 5.0
+[[lights]]
+type = "environment"
+radiance = [1.0, 1.0, 1.0]
+"#
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let plain = scene_from(dir.path(), &scene("[0.7, 0.5, 0.3]"));
+    let mapped = scene_from(dir.path(), &scene("\"same\""));
+    assert!(mapped.materials[0].volume.as_ref().unwrap().maps.is_some());
+    let (a, b) = (
+        render_with(&plain, 16, 5, 2),
+        render_with(&mapped, 16, 5, 2),
+    );
+    for c in 0..3 {
+        let (sa, sb): (f64, f64) = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .fold((0.0, 0.0), |(x, y), (p, q)| {
+                (x + p[c] as f64, y + q[c] as f64)
+            });
+        assert!((sa / sb - 1.0).abs() < 2e-3, "channel {c}: {sa} vs {sb}");
     }
 }

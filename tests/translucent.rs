@@ -336,7 +336,7 @@ fn probe_estimator_is_finite_and_non_negative_over_a_curved_mesh() {
             let p = a * (1.0 - h.b1 - h.b2) + b * h.b1 + c * h.b2;
             let ng = (b - a).cross(c - a).normalize();
             let pdf = ss.pdf_mm2(&Local::Uniform, entry, &frame, p, ng, hits.len());
-            let sp = ss.profile_rgb(&Local::Uniform, entry, n, p, p.normalize());
+            let sp = ss.profile_rgb(&Local::Uniform, &Local::Uniform, entry, n, p, p.normalize());
             for v in sp {
                 let w = v / pdf;
                 assert!(

@@ -1,16 +1,21 @@
 //! Textured media: the subsurface parameters read from maps at a surface point.
 //!
-//! Which point: the profile between the point where light enters the medium (found by the
-//! probe) and the point where it leaves towards the camera is the profile of the medium at
-//! the **light's entry point**. That is where the light starts to diffuse, and it makes the
-//! exit radiance across a seam between two media a smooth blend over the profile's width, as
-//! diffusion in a real medium is, instead of a step. The cost is reciprocity: S(x → y) uses
-//! x's medium and S(y → x) uses y's, so the BSSRDF is reciprocal only where the maps are
-//! constant within the profile's reach (the error of the swap is the map's variation over a
-//! profile radius). The probe radius is drawn from a mixture, half from the profile at the
-//! camera's point and half from the widest profile the maps hold, so every entry point's
-//! profile lies inside the probe sphere and the estimator stays consistent; its density is
-//! the mixture's.
+//! Which point's medium the profile between a light-entry point y (found by the probe) and
+//! the exit x towards the camera is, the material's `profile_at` chooses:
+//! - `entry` (the default): y's, where the light starts to diffuse. The exit radiance across a
+//!   seam between two media is then a smooth blend over the profile's width, as diffusion in a
+//!   real medium is, and fine detail in the maps is blurred by the same width.
+//! - `exit`: x's. The maps' detail stays sharp (veins in marble, whose diffusion length is
+//!   centimetres, vanish otherwise), and a seam is a step.
+//! - `both`: the average of the two profiles, reciprocal and half of each.
+//!
+//! `entry` and `exit` are not reciprocal: S(y → x) uses one point's medium and S(x → y) the
+//! other's, so the BSSRDF is reciprocal only where the maps are constant within a profile
+//! radius (the swap's error is the maps' variation over that radius). The probe radius is
+//! drawn from the widest profile the maps hold (so every point's profile lies inside the probe
+//! sphere and the estimator stays consistent whichever point is read) or, where the maps'
+//! profiles differ in reach by more than 2×, from a mixture of that and the profile at the
+//! camera's point, half each; the density is the mixture's.
 //!
 //! The random walk of a textured material simulates the homogeneous medium of the point where
 //! it enters (a spatially varying walk is not simulated).
@@ -145,6 +150,10 @@ pub struct SubsurfaceMaps {
     pub widest: [LocalChannel; 3],
     /// The probe sphere's radius per channel: the widest profile's reach.
     pub r_max_mm: [f64; 3],
+    /// The share of probe radii drawn from the camera point's own profile (the rest from the
+    /// widest): ½ where the maps' profiles differ in reach by more than 2×, else 0 (the widest
+    /// then samples every point's profile well, at the cost of one density instead of two).
+    pub local_share: f64,
 }
 
 impl SubsurfaceMaps {
@@ -157,11 +166,37 @@ impl SubsurfaceMaps {
                 .expect("a non-empty span")
         });
         let r_max_mm = widest.map(|w| family.r_max_mm(&w));
+        let narrowest = [0, 1, 2].map(|c| {
+            span.iter()
+                .map(|m| {
+                    let l = family.local(m[c].albedo_prime, m[c].sigma_t_prime_per_mm, m[c].rd);
+                    family.r_max_mm(&l)
+                })
+                .filter(|r| *r > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        });
+        let spread = (0..3)
+            .map(|c| r_max_mm[c] / narrowest[c])
+            .fold(1.0, f64::max);
         SubsurfaceMaps {
             medium,
             family,
             widest,
             r_max_mm,
+            local_share: if spread > 2.0 { 0.5 } else { 0.0 },
+        }
+    }
+
+    /// Reduced extinction per channel at UV `uv` (one map read for the artist's pair).
+    pub fn sigma_t_prime_at(&self, uv: Vec2) -> [f64; 3] {
+        match &self.medium.params {
+            MediumParams::ReflectanceMfp { mfp_mm, .. } => mfp_mm
+                .eval(uv)
+                .to_array()
+                .map(|m| 1.0 / (m as f64).max(1e-9)),
+            MediumParams::Coefficients { .. } => {
+                self.medium.reduced_at(uv).map(|r| r.sigma_t_prime_per_mm)
+            }
         }
     }
 

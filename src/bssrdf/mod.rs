@@ -47,6 +47,8 @@ pub struct Subsurface {
     pub medium_per_mm: Option<[crate::profile::Coefficients; 3]>,
     /// A textured medium's maps and profile tables (`maps`); `profile` is then unused.
     pub maps: Option<Box<maps::SubsurfaceMaps>>,
+    /// Which point's medium a textured profile is (`maps`).
+    pub profile_at: crate::scene::desc::ProfileAt,
 }
 
 /// The profile at one surface point: the material's one profile, or a textured medium's
@@ -90,6 +92,7 @@ impl Subsurface {
             normalization: crate::scene::desc::Normalization::Object,
             medium_per_mm: None,
             maps: None,
+            profile_at: crate::scene::desc::ProfileAt::Entry,
         }
     }
 
@@ -104,6 +107,26 @@ impl Subsurface {
 
     pub fn is_mapped(&self) -> bool {
         self.maps.is_some()
+    }
+
+    /// The profile at the camera's point (the path's entry) for `propose`, `pdf_mm2` and, with
+    /// `profile_at` exit or both, `profile_rgb`. Where none of them reads it (the probe draws
+    /// from the widest profile alone and the profile is the light-entry point's), the maps are
+    /// not read: the widest profile stands in, unread.
+    pub fn at_camera(&self, uv: glam::Vec2) -> Local {
+        match &self.maps {
+            None => Local::Uniform,
+            Some(m)
+                if m.local_share == 0.0
+                    && self.profile_at == crate::scene::desc::ProfileAt::Entry =>
+            {
+                Local::Mapped(maps::LocalProfile {
+                    channels: m.widest,
+                    sigma_t_prime_per_mm: m.sigma_t_prime_at(uv),
+                })
+            }
+            Some(m) => Local::Mapped(m.at(uv)),
+        }
     }
 
     /// The probe sphere's radius per channel, mm.
@@ -142,11 +165,11 @@ impl Subsurface {
         };
         let (r_mm, r_max_mm) = match (local, &self.maps) {
             (Local::Mapped(lp), Some(m)) => {
-                let u = 2.0 * u_pick as f64;
-                let (component, u_row) = if u < 1.0 {
-                    (&lp.channels[channel], u)
+                let (u, w) = (u_pick as f64, m.local_share);
+                let (component, u_row) = if u < w {
+                    (&lp.channels[channel], u / w)
                 } else {
-                    (&m.widest[channel], u - 1.0)
+                    (&m.widest[channel], (u - w) / (1.0 - w))
                 };
                 (
                     m.family.sample(component, u_row, u_r as f64)?,
@@ -207,7 +230,13 @@ impl Subsurface {
                 }
                 let radial = match (local, &self.maps) {
                     (Local::Mapped(lp), Some(m)) => {
-                        0.5 * (m.family.pdf(&lp.channels[ch], r) + m.family.pdf(&m.widest[ch], r))
+                        let w = m.local_share;
+                        let local = if w > 0.0 {
+                            w * m.family.pdf(&lp.channels[ch], r)
+                        } else {
+                            0.0
+                        };
+                        local + (1.0 - w) * m.family.pdf(&m.widest[ch], r)
                     }
                     _ => self.profile.channels[ch].pdf_radius(r) / CAPTURED_FRACTION,
                 };
@@ -224,20 +253,31 @@ impl Subsurface {
 
     /// Sp per mm² between an entry point (outward normal `n_in`) and an exit (outward normal
     /// `n_out`): R at their distance, or for slab models with the exit on the far side (normals
-    /// opposed), T at their lateral distance. A textured medium's profile is `at_light_entry`,
-    /// the profile at `pi`, where the light enters (`maps`).
+    /// opposed), T at their lateral distance. A textured medium's profile is that of
+    /// `at_light_entry` (the maps at `pi`, where the light enters), of `at_exit` (at `po`), or
+    /// their average, as `profile_at` says (`maps`).
+    #[allow(clippy::too_many_arguments)]
     pub fn profile_rgb(
         &self,
         at_light_entry: &Local,
+        at_exit: &Local,
         po: Vec3,
         n_in: Vec3,
         pi: Vec3,
         n_out: Vec3,
     ) -> [f64; 3] {
         let d = pi - po;
-        if let (Local::Mapped(lp), Some(m)) = (at_light_entry, &self.maps) {
+        if let (Local::Mapped(entry), Local::Mapped(exit), Some(m)) =
+            (at_light_entry, at_exit, &self.maps)
+        {
+            use crate::scene::desc::ProfileAt;
             let d_mm = d.length() as f64 * self.scale_mm_per_unit;
-            return [0, 1, 2].map(|c| m.family.reflectance(&lp.channels[c], d_mm));
+            let r = |lp: &maps::LocalProfile, c: usize| m.family.reflectance(&lp.channels[c], d_mm);
+            return [0, 1, 2].map(|c| match self.profile_at {
+                ProfileAt::Entry => r(entry, c),
+                ProfileAt::Exit => r(exit, c),
+                ProfileAt::Both => 0.5 * (r(entry, c) + r(exit, c)),
+            });
         }
         if self.slab && n_in.dot(n_out) < 0.0 {
             let lateral = (d - n_in * d.dot(n_in)).length() as f64 * self.scale_mm_per_unit;

@@ -47,7 +47,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             let added = self.single_scattering(si, inside, length, ss, single, sampler);
             *l += *beta * added;
         }
-        let local = ss.at(si.uv);
+        let local = ss.at_camera(si.uv);
         let pass = ss.unscattered(&local, length);
         let p_pass = ((pass[0] + pass[1] + pass[2]) / 3.0) as f32;
         if p_pass > 0.0 && sampler.next_1d() < p_pass {
@@ -122,7 +122,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         } else {
             local
         };
-        let sp = ss.profile_rgb(&at_light_entry, si.p, frame.n, exit.p, n_out);
+        let sp = ss.profile_rgb(&at_light_entry, &local, si.p, frame.n, exit.p, n_out);
         if !(pdf > 0.0) {
             return None;
         }

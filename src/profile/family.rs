@@ -23,7 +23,7 @@ use crate::bssrdf::CAPTURED_FRACTION;
 /// Rows of the dipole tables.
 pub const FAMILY_ROWS: usize = 100;
 /// Nodes of the Rd(α′) inversion table.
-const INVERSION_NODES: usize = 4096;
+const INVERSION_NODES: usize = 8192;
 
 /// The α′ of row (or node) `i` of `n`.
 fn albedo_node(i: usize, n: usize) -> f64 {
@@ -36,43 +36,41 @@ fn albedo_position(albedo: f64, n: usize) -> f64 {
     -((n - 1) as f64 / 8.0) * (1.0 - a * (1.0 - (-8.0f64).exp())).ln()
 }
 
-/// The classical dipole's total Rd(α′) (Jensen et al. 2001, eq. 6) tabulated for inversion:
-/// the artist's reflectance becomes a reduced albedo, as `coefficients_from_reflectance` does
-/// for untextured materials.
+/// The classical dipole's total Rd(α′) (Jensen et al. 2001, eq. 6) inverted once into a table
+/// uniform in Rd, so a texel's reflectance becomes a reduced albedo in O(1), as
+/// `coefficients_from_reflectance` (bisection) does for untextured materials.
 #[derive(Clone, Debug)]
 pub struct RdInversion {
-    rd: Vec<f64>,
+    /// α′ at Rd = i·max_rd/(n − 1).
+    albedo: Vec<f64>,
+    max_rd: f64,
 }
 
 impl RdInversion {
     pub fn new(eta: f64) -> RdInversion {
         let a = boundary_a(eta, FdrMethod::EganHilgeman);
-        RdInversion {
-            rd: (0..INVERSION_NODES)
-                .map(|i| dipole_rd(albedo_node(i, INVERSION_NODES), a))
-                .collect(),
-        }
+        let max_rd = dipole_rd(1.0, a);
+        let albedo = (0..INVERSION_NODES)
+            .map(|i| {
+                let rd = max_rd * i as f64 / (INVERSION_NODES - 1) as f64;
+                super::dipole::albedo_prime_for_rd(rd.min(max_rd), a).unwrap_or(1.0)
+            })
+            .collect();
+        RdInversion { albedo, max_rd }
     }
 
     /// The largest Rd diffusion reflects at this η (at α′ = 1).
     pub fn max_rd(&self) -> f64 {
-        self.rd[INVERSION_NODES - 1]
+        self.max_rd
     }
 
-    /// α′ with Rd(α′) = `rd`, linear between nodes (Rd is monotone in α′).
+    /// α′ with Rd(α′) = `rd`, linear between nodes.
+    #[inline]
     pub fn albedo_prime(&self, rd: f64) -> f64 {
-        let rd = rd.clamp(0.0, self.max_rd());
-        let i = self
-            .rd
-            .partition_point(|&v| v < rd)
-            .clamp(1, INVERSION_NODES - 1);
-        let (r0, r1) = (self.rd[i - 1], self.rd[i]);
-        let t = if r1 > r0 { (rd - r0) / (r1 - r0) } else { 0.0 };
-        let (a0, a1) = (
-            albedo_node(i - 1, INVERSION_NODES),
-            albedo_node(i, INVERSION_NODES),
-        );
-        a0 + t * (a1 - a0)
+        let x = (rd / self.max_rd).clamp(0.0, 1.0) * (INVERSION_NODES - 1) as f64;
+        let i = (x as usize).min(INVERSION_NODES - 2);
+        let t = x - i as f64;
+        self.albedo[i] + t * (self.albedo[i + 1] - self.albedo[i])
     }
 }
 
@@ -325,6 +323,23 @@ mod tests {
                 let (a, b) = (family.reflectance(&local, r), ch.reflectance(r));
                 assert!((a / b - 1.0).abs() < 0.02, "{kind:?} r {r}: {a} vs {b}");
             }
+        }
+    }
+
+    #[test]
+    fn the_inversion_table_matches_bisection() {
+        let inv = RdInversion::new(1.4);
+        let a = boundary_a(1.4, FdrMethod::EganHilgeman);
+        for i in 0..=200 {
+            let rd = inv.max_rd() * (i as f64 / 200.0).sqrt() * 0.999;
+            let exact = super::super::dipole::albedo_prime_for_rd(rd, a).unwrap();
+            // Rd rises steeply from α′ = 0 and flattens towards α′ = 1, where α′(Rd) is
+            // steepest: the table's error there stays below 1e-4 in α′.
+            assert!(
+                (inv.albedo_prime(rd) - exact).abs() < 1e-4,
+                "{rd}: {} vs {exact}",
+                inv.albedo_prime(rd)
+            );
         }
     }
 

@@ -212,6 +212,10 @@ pub enum MaterialDesc {
         /// half-space it was derived for.
         #[serde(default)]
         normalization: Normalization,
+        /// A textured medium's profile: the medium's at the point where light enters, where it
+        /// leaves, or the average of the two (`bssrdf::maps`).
+        #[serde(default)]
+        profile_at: ProfileAt,
         /// A stack of layers, top first (model = "layered"); the last may omit its thickness
         /// to be semi-infinite. Replaces preset and coefficients.
         #[serde(default)]
@@ -312,6 +316,19 @@ pub enum Normalization {
     Surface,
     /// The profile as derived: on finite objects the part beyond their surface is lost.
     HalfSpace,
+}
+
+/// Where a textured medium's profile is read from the maps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProfileAt {
+    /// Where the light enters: detail blurred over the profile's width, smooth seams.
+    #[default]
+    Entry,
+    /// Where it leaves towards the viewer: the maps' detail sharp, seams as steps.
+    Exit,
+    /// The average of the two profiles: reciprocal, half of each.
+    Both,
 }
 
 /// Uniform (one number) or per-axis (three numbers) scale.

@@ -381,6 +381,7 @@ pub fn textured_subsurface(
         g,
         single_scattering,
         thickness_mm,
+        profile_at,
         ..
     } = m
     else {
@@ -406,6 +407,7 @@ pub fn textured_subsurface(
     }
     let mut ss = subsurface_from_desc(m, scale_mm_per_unit)?.ok_or("not a translucent material")?;
     ss.maps = Some(Box::new(SubsurfaceMaps::new(medium, family)));
+    ss.profile_at = *profile_at;
     // The object calibration and the surface renormalization are per medium (`reach`).
     ss.normalization = super::desc::Normalization::HalfSpace;
     ss.medium_per_mm = None;

@@ -21,6 +21,9 @@ impl Wrap {
     /// The texel index for integer coordinate `i` of an axis of `n` texels.
     #[inline]
     fn index(self, i: i64, n: i64) -> usize {
+        if (0..n).contains(&i) {
+            return i as usize; // inside the image: no modulo (the common case)
+        }
         (match self {
             Wrap::Repeat => i.rem_euclid(n),
             Wrap::Clamp => i.clamp(0, n - 1),

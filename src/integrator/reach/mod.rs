@@ -421,7 +421,14 @@ fn for_each_exit(
             if !(pdf > 0.0) {
                 continue;
             }
-            let sp = ss.profile_rgb(&crate::bssrdf::Local::Uniform, p, n, exit.p, exit.ns);
+            let sp = ss.profile_rgb(
+                &crate::bssrdf::Local::Uniform,
+                &crate::bssrdf::Local::Uniform,
+                p,
+                n,
+                exit.p,
+                exit.ns,
+            );
             f(&exit, sp.map(|v| v / pdf));
         }
     }
