@@ -154,6 +154,8 @@ pub struct SubsurfaceMaps {
     /// widest): ½ where the maps' profiles differ in reach by more than 2×, else 0 (the widest
     /// then samples every point's profile well, at the cost of one density instead of two).
     pub local_share: f64,
+    /// The largest ratio, over channels, of the widest profile's reach to the narrowest's.
+    pub reach_spread: f64,
 }
 
 impl SubsurfaceMaps {
@@ -184,6 +186,7 @@ impl SubsurfaceMaps {
             widest,
             r_max_mm,
             local_share: if spread > 2.0 { 0.5 } else { 0.0 },
+            reach_spread: spread,
         }
     }
 

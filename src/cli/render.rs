@@ -140,6 +140,9 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     for line in lucent::integrator::reach::summary(&scene) {
         out!("{line}");
     }
+    for n in &scene.stats.notes {
+        out!("{n}");
+    }
     for w in &scene.stats.warnings {
         eprintln!("lucent: warning: {w}");
     }

@@ -51,6 +51,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     // Per material, whether a texture varies over it (its meshes then need UVs).
     let mut textured = Vec::new();
     let mut warnings = Vec::new();
+    let mut notes = Vec::new();
     for (name, m) in &desc.materials {
         let bound = super::texture_load::bind_material(&mut loader, name, m)?;
         let m = &bound.desc;
@@ -103,7 +104,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             && planned
             && *normalization != crate::scene::desc::Normalization::HalfSpace
         {
-            warnings.push(format!(
+            notes.push(format!(
                 "materials.{name}: a textured medium keeps the half-space normalization (the object calibration is per medium)"
             ));
         }
@@ -127,6 +128,17 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             )
         })?
         .map(Box::new);
+        if let Some(m) = subsurface.as_ref().and_then(|ss| ss.maps.as_ref()) {
+            notes.push(format!(
+                "materials.{name}: textured medium, profiles {:.1}x apart in reach: probe radii from {}",
+                m.reach_spread,
+                if m.local_share > 0.0 {
+                    "the widest profile and the camera point's, half each"
+                } else {
+                    "the widest profile"
+                }
+            ));
+        }
         material_index.insert(name.clone(), materials.len() as u32);
         materials.push(Material {
             name: name.clone(),
@@ -143,6 +155,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     let mut stats = LoadStats {
         inputs: vec![scene_path.to_path_buf()],
         warnings,
+        notes,
         ..LoadStats::default()
     };
     stats.inputs.extend(loader.files.iter().cloned());

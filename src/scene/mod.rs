@@ -105,6 +105,8 @@ pub struct LoadStats {
     pub scene_id: u64,
     /// What the scene asks that f32 geometry cannot do faithfully (printed before a render).
     pub warnings: Vec<String>,
+    /// What the loader chose that the user should know (printed before a render).
+    pub notes: Vec<String>,
 }
 
 /// All triangles of the scene, in world space.
