@@ -68,6 +68,28 @@ impl Error {
         }
     }
 
+    /// The same input error with its place and fix rewritten (other kinds unchanged).
+    pub fn reworded(
+        self,
+        place: impl FnOnce(String) -> String,
+        fix: impl FnOnce(String) -> String,
+    ) -> Self {
+        match self {
+            Error::Input {
+                file,
+                place: p,
+                problem,
+                fix: f,
+            } => Error::Input {
+                file,
+                place: place(p),
+                problem,
+                fix: fix(f),
+            },
+            e => e,
+        }
+    }
+
     pub fn io(file: &Path, action: &'static str, source: std::io::Error) -> Self {
         Error::Io {
             file: file.to_path_buf(),

@@ -31,6 +31,13 @@ fn on_floor(scene: &Scene, x: f32, y: f32) -> Vec3 {
     ray.origin + ray.dir * (-ray.origin.y / ray.dir.y)
 }
 
+/// A `[textures.NAME]` checkerboard of `squares` × `squares` over the UV square.
+fn checkerboard(name: &str, even: [f32; 3], odd: [f32; 3], squares: f32) -> String {
+    format!(
+        "[textures.{name}]\ntype = \"checkerboard\"\neven = {even:?}\nodd = {odd:?}\nuv_scale = [{squares:?}, {squares:?}]\n"
+    )
+}
+
 fn floor_scene(albedo: &str, textures: &str, spp: u32) -> String {
     format!(
         r#"
@@ -151,15 +158,9 @@ fn a_checkerboard_under_a_uniform_sky_returns_each_squares_albedo() {
     // A Lambertian plane under a sky of radiance L sees only sky: L·ρ(x) at every point, so
     // each pixel inside a square is that square's albedo times L (the squares are 0.25 scene
     // units: pixels whose corners all fall in one square are checked).
-    let textures = r#"
-[textures.checks]
-type = "checkerboard"
-even = [0.8, 0.6, 0.2]
-odd = [0.1, 0.3, 0.5]
-uv_scale = [16.0, 16.0]
-"#;
+    let textures = checkerboard("checks", [0.8, 0.6, 0.2], [0.1, 0.3, 0.5], 16.0);
     let dir = tempfile::tempdir().unwrap();
-    let scene = scene_from(dir.path(), &floor_scene("\"checks\"", textures, 16));
+    let scene = scene_from(dir.path(), &floor_scene("\"checks\"", &textures, 16));
     // The quad spans [-2, 2]² with u along x and v along z (`Mesh::quad`).
     let square = |p: Vec3| {
         let (u, v) = ((p.x + 2.0) / 4.0, (p.z + 2.0) / 4.0);
@@ -190,18 +191,13 @@ uv_scale = [16.0, 16.0]
 fn a_checkerboard_far_below_the_pixel_size_averages_to_its_mean() {
     // Minification is left to the pixel samples: with 64 squares per pixel footprint the
     // unfiltered lookups still average, over a pixel's samples, to the mean albedo (the
-    // stated limitation is noise, not bias).
-    let textures = r#"
-[textures.fine]
-type = "checkerboard"
-even = [0.9, 0.9, 0.9]
-odd = [0.1, 0.1, 0.1]
-uv_scale = [512.0, 512.0]
-"#;
+    // stated limitation is noise, not bias): one sample is 0.1 or 0.9 of a mean 0.5, a
+    // relative spread of 0.4/0.5 that the tolerance carries.
+    let textures = checkerboard("fine", [0.9; 3], [0.1; 3], 512.0);
     let dir = tempfile::tempdir().unwrap();
-    let scene = scene_from(dir.path(), &floor_scene("\"fine\"", textures, 64));
+    let scene = scene_from(dir.path(), &floor_scene("\"fine\"", &textures, 64));
     let pixels: Vec<_> = (8..56)
-        .flat_map(|y| (8..56).map(move |x| (x, y, [0.5 * 1.5; 3], 0.8 / 0.5)))
+        .flat_map(|y| (8..56).map(move |x| (x, y, [0.5 * 1.5; 3], 0.4 / 0.5)))
         .collect();
     assert_matches(&scene, 64, &pixels, 1e-5, "minified checkerboard");
 }
@@ -487,4 +483,87 @@ radiance = [1.0, 1.0, 1.0]
             });
         assert!((sa / sb - 1.0).abs() < 2e-3, "channel {c}: {sa} vs {sb}");
     }
+}
+
+#[test]
+fn a_textured_emitter_is_seen_and_sampled_with_its_texture() {
+    // A checkerboard emitter over a Lambertian floor: seen directly, each square's radiance;
+    // lighting the floor, next-event estimation (which evaluates the texture at the sampled
+    // point) and emitter hits alone (at the hit's UV) must agree.
+    let text = |light_sampling: bool| {
+        format!(
+            r#"
+scale_mm_per_unit = 10.0
+[camera]
+position = [0.0, 1.0, 3.0]
+target = [0.0, 0.4, 0.0]
+fov_deg = 50.0
+[film]
+width = 48
+height = 32
+spp = 64
+[integrator]
+max_depth = 2
+light_sampling = {light_sampling}
+{checks}
+[materials.floor]
+type = "lambert"
+albedo = [0.5, 0.5, 0.5]
+[materials.lamp]
+type = "emitter"
+radiance = "checks"
+[[objects]]
+shape = "quad"
+material = "floor"
+scale = 4.0
+[[objects]]
+shape = "quad"
+material = "lamp"
+translate = [0.0, 0.8, -0.5]
+rotate_deg = [70.0, 0.0, 0.0]
+scale = 1.0
+"#,
+            checks = checkerboard("checks", [4.0, 1.0, 0.5], [0.5, 2.0, 3.0], 2.0)
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let nee = scene_from(dir.path(), &text(true));
+    let hits = scene_from(dir.path(), &text(false));
+    // Floor pixels (the bottom rows), lit only by the lamp: the means of the two estimators
+    // agree within 5 standard errors, each error from the spread between two seeds' renders.
+    let floor: Vec<(usize, usize)> = (24..32)
+        .flat_map(|y| (0..48).map(move |x| (x, y)))
+        .collect();
+    let mean_and_error = |scene: &Scene, spp: u32, seeds: (u64, u64), c: usize| {
+        let (a, b) = (
+            render_with(scene, spp, seeds.0, 2),
+            render_with(scene, spp, seeds.1, 2),
+        );
+        let n = floor.len() as f64;
+        let (mut sum, mut diff2) = (0.0, 0.0);
+        for &(x, y) in &floor {
+            let (p, q) = (a.get(x, y)[c] as f64, b.get(x, y)[c] as f64);
+            sum += 0.5 * (p + q);
+            diff2 += (p - q) * (p - q);
+        }
+        // Var(p − q) = 2σ²; the mean of n pixel means of two renders has variance σ²/(2n).
+        (sum / n, (diff2 / n / 2.0 / (2.0 * n)).sqrt())
+    };
+    for c in 0..3 {
+        let (ma, ea) = mean_and_error(&nee, 64, (1, 2), c);
+        let (mb, eb) = mean_and_error(&hits, 256, (3, 4), c);
+        assert!(
+            ma > 0.0 && (ma - mb).abs() < 5.0 * (ea * ea + eb * eb).sqrt(),
+            "channel {c}: {ma} ± {ea} vs {mb} ± {eb}"
+        );
+    }
+    // Seen directly, a pixel inside a square of the lamp is that square's radiance.
+    let seen = render_with(&nee, 1, 1, 2).get(24, 10);
+    let values = [[4.0, 1.0, 0.5], [0.5, 2.0, 3.0]];
+    assert!(
+        values
+            .iter()
+            .any(|v| (0..3).all(|c| (seen[c] - v[c]).abs() < 1e-4)),
+        "{seen:?}"
+    );
 }

@@ -50,7 +50,6 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     let mut loader = super::texture_load::TextureLoader::new(desc, scene_path);
     // Per material, whether a texture varies over it (its meshes then need UVs).
     let mut textured = Vec::new();
-    let mut warnings = Vec::new();
     let mut notes = Vec::new();
     for (name, m) in &desc.materials {
         let bound = super::texture_load::bind_material(&mut loader, name, m)?;
@@ -154,7 +153,6 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     let mut lights = Vec::new();
     let mut stats = LoadStats {
         inputs: vec![scene_path.to_path_buf()],
-        warnings,
         notes,
         ..LoadStats::default()
     };

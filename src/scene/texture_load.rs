@@ -57,23 +57,15 @@ impl<'a> TextureLoader<'a> {
         for (v, which) in [(lo, "lowest"), (hi, "highest")] {
             let mut probe = m.clone();
             probe.set_param(field, v);
-            probe
-                .validate_standalone(self.scene_path)
-                .map_err(|e| match e {
-                    Error::Input {
-                        file,
-                        place,
-                        problem,
-                        fix,
-                    } => Error::Input {
-                        file,
-                        place: format!("{place} (from {source}, its {which} value)")
-                            .replace("field `material.", &format!("field `materials.{material}.")),
-                        problem,
-                        fix: format!("{fix}; rescale the texture's values"),
+            probe.validate_standalone(self.scene_path).map_err(|e| {
+                e.reworded(
+                    |place| {
+                        format!("{place} (from {source}, its {which} value)")
+                            .replace("field `material.", &format!("field `materials.{material}."))
                     },
-                    e => e,
-                })?;
+                    |fix| format!("{fix}; rescale the texture's values"),
+                )
+            })?;
         }
         Ok(Some(texture))
     }
@@ -226,17 +218,6 @@ impl<'a> TextureLoader<'a> {
 /// The same input error with `context` before its place.
 fn with_context(e: Error, context: &str) -> Error {
     match e {
-        Error::Input {
-            file,
-            place,
-            problem,
-            fix,
-        } => Error::Input {
-            file,
-            place: format!("{context}: {place}"),
-            problem,
-            fix,
-        },
         Error::Io {
             file,
             action,
@@ -247,7 +228,7 @@ fn with_context(e: Error, context: &str) -> Error {
             problem: format!("{action}: {source}"),
             fix: "check that the image exists and can be read".into(),
         },
-        e => e,
+        e => e.reworded(|place| format!("{context}: {place}"), |fix| fix),
     }
 }
 
