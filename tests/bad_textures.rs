@@ -5,34 +5,18 @@
 
 mod common;
 
-use common::cli::{assert_fails, render};
+use common::cli::{GOOD, assert_fails, render};
 use std::path::Path;
 
-/// A sphere whose material `m` is lambert with `albedo`, plus `textures` TOML.
+/// The good scene of `common::cli` with its material `m` given by `material`, plus `textures`.
 fn scene(material: &str, textures: &str) -> String {
-    format!(
-        r#"
-scale_mm_per_unit = 10.0
-[camera]
-position = [0.0, 1.0, 4.0]
-target = [0.0, 0.0, 0.0]
-fov_deg = 40.0
-[film]
-width = 8
-height = 6
-spp = 2
-{textures}
-[materials.m]
-{material}
-[[objects]]
-shape = "sphere"
-subdivisions = 1
-material = "m"
-[[lights]]
-type = "environment"
-radiance = [1.0, 1.0, 1.0]
-"#
-    )
+    let white = "[materials.white]\ntype = \"lambert\"\nalbedo = [0.5, 0.5, 0.5]";
+    assert!(
+        GOOD.contains(white),
+        "test setup: the good scene's material changed"
+    );
+    GOOD.replace(white, &format!("{textures}\n[materials.m]\n{material}"))
+        .replace("material = \"white\"", "material = \"m\"")
 }
 
 fn image_texture(file: &str) -> String {

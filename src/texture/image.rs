@@ -119,7 +119,7 @@ pub struct RawImage {
 /// Reads a PNG or EXR file by its extension.
 pub fn read_raw(path: &Path) -> Result<RawImage> {
     crate::error::check_input_file(path, "texture image")?;
-    match path
+    let raw = match path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
@@ -133,7 +133,16 @@ pub fn read_raw(path: &Path) -> Result<RawImage> {
             "a texture image must be a .png or .exr file",
             "convert the map to PNG (8 or 16 bits) or OpenEXR",
         )),
+    }?;
+    if raw.width == 0 || raw.height == 0 {
+        return Err(Error::input(
+            path,
+            "image size",
+            format!("the image is {}x{} texels", raw.width, raw.height),
+            "give the map at least one texel",
+        ));
     }
+    Ok(raw)
 }
 
 fn read_png(path: &Path) -> Result<RawImage> {

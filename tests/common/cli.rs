@@ -3,6 +3,29 @@
 use std::path::Path;
 use std::process::Command;
 
+/// A small scene that renders: a Lambertian sphere `white` under a uniform sky.
+pub const GOOD: &str = r#"
+scale_mm_per_unit = 10.0
+[camera]
+position = [0.0, 1.0, 4.0]
+target = [0.0, 0.0, 0.0]
+fov_deg = 40.0
+[film]
+width = 8
+height = 6
+spp = 2
+[materials.white]
+type = "lambert"
+albedo = [0.5, 0.5, 0.5]
+[[objects]]
+shape = "sphere"
+subdivisions = 1
+material = "white"
+[[lights]]
+type = "environment"
+radiance = [1.0, 1.0, 1.0]
+"#;
+
 pub struct Run {
     pub code: i32,
     pub stdout: String,
