@@ -271,6 +271,63 @@ mod tests {
     use super::*;
 
     #[test]
+    fn nnls_finds_the_best_non_negative_solution() {
+        // Against brute force over every support set (the optimum is the best feasible
+        // unconstrained solution on one of them), on random 5-variable problems.
+        let mut rng = Sampler::for_pixel(17, 3);
+        for _ in 0..200 {
+            let (rows, n) = (9, 5);
+            let a: Vec<f64> = (0..rows * n).map(|_| rng.next_1d() as f64 - 0.3).collect();
+            let b: Vec<f64> = (0..rows).map(|_| rng.next_1d() as f64 - 0.5).collect();
+            let gram: Vec<f64> = (0..n * n)
+                .map(|k| (0..rows).map(|r| a[r * n + k / n] * a[r * n + k % n]).sum())
+                .collect();
+            let atb: Vec<f64> = (0..n)
+                .map(|i| (0..rows).map(|r| a[r * n + i] * b[r]).sum())
+                .collect();
+            let objective = |x: &[f64]| -> f64 {
+                (0..rows)
+                    .map(|r| ((0..n).map(|i| a[r * n + i] * x[i]).sum::<f64>() - b[r]).powi(2))
+                    .sum()
+            };
+            let x = nnls(&gram, &atb);
+            assert!(x.iter().all(|v| *v >= 0.0), "{x:?}");
+            let mut best = objective(&vec![0.0; n]);
+            for mask in 1u32..(1 << n) {
+                // The least-squares solution on the columns of `mask`, by the same routine
+                // without the constraint binding: solve the normal equations directly.
+                let idx: Vec<usize> = (0..n).filter(|i| mask & (1 << i) != 0).collect();
+                let m = idx.len();
+                let gram = &gram;
+                let g: Vec<f64> = idx
+                    .iter()
+                    .flat_map(|&i| idx.iter().map(move |&j| gram[i * n + j]))
+                    .collect();
+                let h: Vec<f64> = idx.iter().map(|&i| atb[i]).collect();
+                // Gauss-Seidel converges for a symmetric positive definite Gram matrix.
+                let mut s = vec![0.0; m];
+                for _ in 0..2000 {
+                    for r in 0..m {
+                        let off: f64 = (0..m)
+                            .filter(|&c| c != r)
+                            .map(|c| g[r * m + c] * s[c])
+                            .sum();
+                        s[r] = (h[r] - off) / g[r * m + r];
+                    }
+                }
+                if s.iter().all(|v| *v >= 0.0) {
+                    let mut full = vec![0.0; n];
+                    for (k, &i) in idx.iter().enumerate() {
+                        full[i] = s[k];
+                    }
+                    best = best.min(objective(&full));
+                }
+            }
+            assert!(objective(&x) <= best + 1e-9, "{} vs {best}", objective(&x));
+        }
+    }
+
+    #[test]
     fn frame_is_orthonormal_for_all_normals() {
         let mut s = Sampler::for_pixel(1, 2);
         for _ in 0..1000 {
@@ -339,4 +396,101 @@ mod tests {
         assert_eq!(power_heuristic(f32::INFINITY, 1.0), 1.0);
         assert!((power_heuristic(1.0, 1.0) - 0.5).abs() < 1e-7);
     }
+}
+
+/// Non-negative least squares, min ‖Ax − b‖ subject to x ≥ 0, from the normal equations
+/// (`gram` = AᵀA, n × n row-major, `atb` = Aᵀb): Lawson & Hanson 1974, "Solving Least Squares
+/// Problems", chapter 23 (the active-set algorithm NNLS). For small n (a few dozen at most).
+pub fn nnls(gram: &[f64], atb: &[f64]) -> Vec<f64> {
+    let n = atb.len();
+    assert_eq!(gram.len(), n * n);
+    // A gradient component this small is zero (rounding of the normal equations).
+    let tol = 1e-13 * atb.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let mut x = vec![0.0; n];
+    let mut passive = vec![false; n];
+    // The unconstrained solution on the passive set, zero elsewhere.
+    let solve_passive = |passive: &[bool]| -> Vec<f64> {
+        let idx: Vec<usize> = (0..n).filter(|&i| passive[i]).collect();
+        let m = idx.len();
+        let mut a: Vec<f64> = idx
+            .iter()
+            .flat_map(|&i| idx.iter().map(move |&j| gram[i * n + j]))
+            .collect();
+        let mut b: Vec<f64> = idx.iter().map(|&i| atb[i]).collect();
+        // Gaussian elimination with partial pivoting.
+        for col in 0..m {
+            let piv = (col..m)
+                .max_by(|&p, &q| a[p * m + col].abs().total_cmp(&a[q * m + col].abs()))
+                .unwrap();
+            if piv != col {
+                for k in 0..m {
+                    a.swap(col * m + k, piv * m + k);
+                }
+                b.swap(col, piv);
+            }
+            let d = a[col * m + col];
+            if d.abs() < 1e-300 {
+                continue;
+            }
+            for row in col + 1..m {
+                let f = a[row * m + col] / d;
+                for k in col..m {
+                    a[row * m + k] -= f * a[col * m + k];
+                }
+                b[row] -= f * b[col];
+            }
+        }
+        let mut s = vec![0.0; m];
+        for row in (0..m).rev() {
+            let tail: f64 = (row + 1..m).map(|k| a[row * m + k] * s[k]).sum();
+            let d = a[row * m + row];
+            s[row] = if d.abs() < 1e-300 {
+                0.0
+            } else {
+                (b[row] - tail) / d
+            };
+        }
+        let mut out = vec![0.0; n];
+        for (k, &i) in idx.iter().enumerate() {
+            out[i] = s[k];
+        }
+        out
+    };
+    for _ in 0..3 * n + 10 {
+        // The negative gradient of ½‖Ax − b‖²: Aᵀb − AᵀA x.
+        let w: Vec<f64> = (0..n)
+            .map(|i| atb[i] - (0..n).map(|j| gram[i * n + j] * x[j]).sum::<f64>())
+            .collect();
+        let Some(j) = (0..n)
+            .filter(|&i| !passive[i] && w[i] > tol)
+            .max_by(|&p, &q| w[p].total_cmp(&w[q]))
+        else {
+            break;
+        };
+        passive[j] = true;
+        loop {
+            let s = solve_passive(&passive);
+            if (0..n).all(|i| !passive[i] || s[i] > 0.0) {
+                x = s;
+                break;
+            }
+            // Step from x towards s until the first passive variable reaches zero.
+            let alpha = (0..n)
+                .filter(|&i| passive[i] && s[i] <= 0.0)
+                .map(|i| x[i] / (x[i] - s[i]))
+                .fold(f64::INFINITY, f64::min);
+            let largest = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                x[i] += alpha * (s[i] - x[i]);
+                if passive[i] && x[i] <= 1e-14 * largest {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+            if !passive.iter().any(|&p| p) {
+                break;
+            }
+        }
+    }
+    x
 }

@@ -36,6 +36,10 @@ pub struct ProfileArgs {
     /// Write an SVG plot of R(r)·r on log axes.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Also fit each model's profile with a non-negative sum of Gaussians of fixed variances
+    /// (texture-space diffusion's blur kernels) and print the fit and its error.
+    #[arg(long, conflicts_with_all = ["json", "csv"])]
+    gaussian_fit: bool,
 }
 
 pub fn run(a: ProfileArgs) -> Result<()> {
@@ -85,6 +89,34 @@ pub fn run(a: ProfileArgs) -> Result<()> {
         out!("{}", report::to_csv(&reports).trim_end());
     } else {
         out!("{}", report::to_text(&reports).trim_end());
+    }
+    if a.gaussian_fit {
+        for &kind in &a.models {
+            let profile = spec.build(kind).expect("built above");
+            out!(
+                "{} as a sum of Gaussians (variances in mm², ratio 3):",
+                kind.name()
+            );
+            for (name, ch) in ["red", "green", "blue"].iter().zip(&profile.channels) {
+                let fit = lucent::profile::gaussians::GaussianSum::fit(&ch.table);
+                let terms: Vec<String> = fit
+                    .sum
+                    .variances_mm2
+                    .iter()
+                    .zip(&fit.sum.weights)
+                    .filter(|(_, w)| **w > 0.0)
+                    .map(|(v, w)| format!("{w:.4}@{v:.3e}"))
+                    .collect();
+                out!(
+                    "  {name:6} {} of {} Gaussians used, radial-density error {:.2}%, total error {:+.3}%: {}",
+                    terms.len(),
+                    fit.sum.weights.len(),
+                    100.0 * fit.relative_error,
+                    100.0 * fit.total_error,
+                    terms.join(" ")
+                );
+            }
+        }
     }
     Ok(())
 }
