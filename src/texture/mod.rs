@@ -11,6 +11,7 @@
 //!   is left to the pixel samples, which average a footprint's texels without bias (the
 //!   measured cost in noise is in `scenes/README.md`).
 
+pub mod atlas;
 pub mod image;
 pub mod noise;
 pub mod procedural;
