@@ -12,6 +12,7 @@
 //!   measured cost in noise is in `scenes/README.md`).
 
 pub mod atlas;
+pub mod blur;
 pub mod image;
 pub mod noise;
 pub mod procedural;

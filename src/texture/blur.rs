@@ -1,0 +1,184 @@
+//! Gaussian blurs in texture space, measured on the surface: the convolution step of
+//! texture-space diffusion (d'Eon, Luebke & Enderton 2007, section 14.4.3). A blur of variance
+//! v mm² runs in u, then in v; at each texel its taps are spaced by that texel's stretch, so
+//! the kernel has the same width in millimetres wherever the atlas is stretched. Only texels a
+//! triangle covers take part, and the weights are renormalized over them, so gutters never pull
+//! black in. Gaussians compose by adding variances, so a sum of Gaussians is built from one
+//! blur after another by the variance differences (their section 14.4.2). Seams are not
+//! crossed: light diffuses along each chart up to its edge (texels beyond a seam are
+//! elsewhere in the atlas).
+
+use super::atlas::Atlas;
+use crate::color::Rgb;
+
+/// Taps reach this many standard deviations out: the truncated kernel keeps 99.9% of its
+/// variance (a truncated normal at ±4σ has variance σ²·(1 − 8φ(4)/(2Φ(4) − 1)) = 0.9989σ²).
+const REACH_SIGMAS: f64 = 4.0;
+
+/// `image` (one value per atlas texel) blurred by a Gaussian of variance `variance_mm2`.
+pub fn blur(atlas: &Atlas, image: &[Rgb], variance_mm2: f64) -> Vec<Rgb> {
+    assert_eq!(image.len(), atlas.width * atlas.height);
+    if !(variance_mm2 > 0.0) {
+        return image.to_vec();
+    }
+    let horizontal = pass(atlas, image, variance_mm2, 0);
+    pass(atlas, &horizontal, variance_mm2, 1)
+}
+
+/// One separable pass along u (`axis` 0, along rows) or v (1, along columns).
+fn pass(atlas: &Atlas, image: &[Rgb], variance_mm2: f64, axis: usize) -> Vec<Rgb> {
+    let (w, h) = (atlas.width as i64, atlas.height as i64);
+    let sigma_mm = variance_mm2.sqrt();
+    let mut out = image.to_vec();
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let Some(t) = atlas.texels[i] else { continue };
+            let step_mm = t.stretch_mm[axis] as f64;
+            if !(step_mm > 0.0) {
+                continue;
+            }
+            let reach = ((REACH_SIGMAS * sigma_mm / step_mm).ceil() as i64).min(w.max(h));
+            let (mut sum, mut norm) = ([0.0f64; 3], 0.0f64);
+            for k in -reach..=reach {
+                let (xx, yy) = if axis == 0 { (x + k, y) } else { (x, y + k) };
+                if xx < 0 || yy < 0 || xx >= w || yy >= h {
+                    continue;
+                }
+                let j = (yy * w + xx) as usize;
+                if atlas.texels[j].is_none() {
+                    continue;
+                }
+                let d = k as f64 * step_mm;
+                let weight = (-d * d / (2.0 * variance_mm2)).exp();
+                let v = image[j];
+                sum[0] += weight * v.r as f64;
+                sum[1] += weight * v.g as f64;
+                sum[2] += weight * v.b as f64;
+                norm += weight;
+            }
+            if norm > 0.0 {
+                out[i] = Rgb::new(
+                    (sum[0] / norm) as f32,
+                    (sum[1] / norm) as f32,
+                    (sum[2] / norm) as f32,
+                );
+            }
+        }
+    }
+    out
+}
+
+/// The blurs of `image` by each of `variances_mm2` (ascending), each made from the previous by
+/// the variance difference.
+pub fn blur_chain(atlas: &Atlas, image: &[Rgb], variances_mm2: &[f64]) -> Vec<Vec<Rgb>> {
+    let mut out = Vec::with_capacity(variances_mm2.len());
+    let (mut current, mut done) = (image.to_vec(), 0.0);
+    for &v in variances_mm2 {
+        assert!(v >= done, "variances must ascend");
+        current = blur(atlas, &current, v - done);
+        done = v;
+        out.push(current.clone());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Mesh;
+
+    /// A square of `side_mm` as a `n` × `n` atlas: stretch side/n in both directions.
+    fn square(n: usize, side_mm: f64) -> Atlas {
+        let m = Mesh::quad();
+        Atlas::rasterize(
+            &m.positions,
+            &m.normals,
+            &m.uvs,
+            &m.indices,
+            (n, n),
+            side_mm,
+        )
+    }
+
+    #[test]
+    fn a_point_blurs_into_a_unit_gaussian_of_the_variance_in_mm() {
+        // 0.25 mm texels, σ = 1 mm: far from the edges the blurred delta sums to 1 and its
+        // second moment along u is σ² (the ±4σ truncation keeps 0.9989 of it; sampling at 4
+        // taps per σ adds nothing measurable).
+        let (n, side) = (128, 32.0);
+        let atlas = square(n, side);
+        let mut image = vec![Rgb::BLACK; n * n];
+        let c = n / 2;
+        image[c * n + c] = Rgb::WHITE;
+        // The blur is normalized per texel: a delta spreads as weights/Σweights, so the sum
+        // over the blurred image is the centre texel's share of each tap, 1 in total.
+        let out = blur(&atlas, &image, 1.0);
+        let step = side / n as f64;
+        let (mut total, mut m2u, mut m2v) = (0.0, 0.0, 0.0);
+        for y in 0..n {
+            for x in 0..n {
+                let v = out[y * n + x].r as f64;
+                let (du, dv) = ((x as f64 - c as f64) * step, (y as f64 - c as f64) * step);
+                total += v;
+                m2u += v * du * du;
+                m2v += v * dv * dv;
+            }
+        }
+        assert!((total - 1.0).abs() < 1e-3, "{total}");
+        assert!(
+            (m2u / total - 1.0).abs() < 2e-3 && (m2v / total - 1.0).abs() < 2e-3,
+            "{m2u} {m2v}"
+        );
+    }
+
+    #[test]
+    fn a_constant_stays_constant_up_to_the_gutters() {
+        // On the sphere's atlas (uncovered polar wedges) and across the square's edges.
+        let m = Mesh::icosphere(4);
+        let atlas = Atlas::rasterize(
+            &m.positions,
+            &m.normals,
+            &m.uvs,
+            &m.indices,
+            (128, 64),
+            10.0,
+        );
+        let image = vec![Rgb::new(0.3, 0.6, 0.9); 128 * 64];
+        let out = blur(&atlas, &image, 4.0);
+        for (i, v) in out.iter().enumerate() {
+            if atlas.texels[i].is_some() {
+                assert!(
+                    (v.r - 0.3).abs() < 1e-5 && (v.b - 0.9).abs() < 1e-5,
+                    "{v:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn chained_blurs_add_variances() {
+        let (n, side) = (96, 24.0);
+        let atlas = square(n, side);
+        let image: Vec<Rgb> = (0..n * n)
+            .map(|i| {
+                if (i % n) * 7 % 13 == 0 && (i / n) % 5 == 0 {
+                    Rgb::WHITE
+                } else {
+                    Rgb::BLACK
+                }
+            })
+            .collect();
+        let chain = blur_chain(&atlas, &image, &[0.5, 2.0]);
+        let direct = blur(&atlas, &image, 2.0);
+        // Away from the edges (where truncation to covered texels differs) they agree.
+        let mut worst = 0.0f32;
+        for y in 24..72 {
+            for x in 24..72 {
+                worst = worst.max((chain[1][y * n + x].r - direct[y * n + x].r).abs());
+            }
+        }
+        let scale = direct.iter().map(|v| v.r).fold(0.0f32, f32::max);
+        assert!(worst < 2e-3 * scale, "{worst} of {scale}");
+    }
+}
