@@ -340,10 +340,20 @@ fn layered_stacks_with_a_thin_or_duplicated_layer_set_up_in_bounded_time() {
             "type = \"translucent\"\nior = 1.5\nmodel = \"layered\"\nlayers = [\n{layers}]"
         );
         std::fs::write(dir.path().join("s.toml"), scene_with(&material)).unwrap();
-        // The duplicated layer took 19 s before its quadrature was bounded.
-        let run = lucent_in(
+        // The duplicated layer took 19 s before its quadrature was bounded; now 6 s of CPU on
+        // one thread here. CPU time, not wall time: the other tests share the two cores.
+        let run = common::lucent_in_cpu_bounded(
             dir.path(),
-            &["render", "s.toml", "-o", "o.exr", "--spp", "1"],
+            &[
+                "render",
+                "s.toml",
+                "-o",
+                "o.exr",
+                "--spp",
+                "1",
+                "--threads",
+                "1",
+            ],
             Duration::from_secs(15),
         );
         assert_eq!(run.code, 0, "{what}: {}", run.stderr);

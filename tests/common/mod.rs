@@ -157,6 +157,47 @@ pub struct Run {
 
 /// Runs `lucent args` in `cwd`, killing it (and failing) if it runs past `limit`: a test must
 /// not hang where a command does.
+/// Runs `lucent` like [`lucent_in`], but bounds the CPU time it uses (user + system, read from
+/// `/proc` while it runs), so the bound holds however busy the machine is with other tests;
+/// the wall clock only guards against a hang, at ten times the bound.
+pub fn lucent_in_cpu_bounded(cwd: &Path, args: &[&str], cpu_limit: std::time::Duration) -> Run {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lucent"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // utime and stime, fields 14 and 15 of /proc/PID/stat, in USER_HZ (100 per second).
+    let cpu_seconds = |pid: u32| -> Option<f64> {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        let fields: Vec<&str> = stat[stat.rfind(')')? + 2..].split(' ').collect();
+        let ticks: f64 =
+            fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+        Some(ticks / 100.0)
+    };
+    let start = std::time::Instant::now();
+    let mut used = 0.0f64;
+    while child.try_wait().unwrap().is_none() {
+        used = cpu_seconds(child.id()).unwrap_or(used);
+        if used > cpu_limit.as_secs_f64() || start.elapsed() > 10 * cpu_limit {
+            let _ = child.kill();
+            panic!(
+                "lucent {args:?} ran past {cpu_limit:?} (CPU {used:.1} s, wall {:?})",
+                start.elapsed()
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
 pub fn lucent_in(cwd: &Path, args: &[&str], limit: std::time::Duration) -> Run {
     use std::process::{Command, Stdio};
     let mut child = Command::new(env!("CARGO_BIN_EXE_lucent"))
