@@ -117,11 +117,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         let n_out = outward(exit.ns);
         let ng_out = outward(exit.ng);
         let pdf = ss.pdf_mm2(&local, si.p, &frame, exit.p, ng_out, count);
-        let at_light_entry = if ss.is_mapped() {
-            ss.at(exit.uv)
-        } else {
-            local
-        };
+        // The maps at the light's entry point, unless the profile is read at the exit alone.
+        let at_light_entry =
+            if ss.is_mapped() && ss.profile_at != crate::scene::desc::ProfileAt::Exit {
+                ss.at(exit.uv)
+            } else {
+                local
+            };
         let sp = ss.profile_rgb(&at_light_entry, &local, si.p, frame.n, exit.p, n_out);
         if !(pdf > 0.0) {
             return None;
