@@ -157,18 +157,33 @@ pub struct Run {
 
 /// Runs `lucent args` in `cwd`, killing it (and failing) if it runs past `limit`: a test must
 /// not hang where a command does.
-/// Runs `lucent` like [`lucent_in`], but bounds the CPU time it uses (user + system, read from
-/// `/proc` while it runs), so the bound holds however busy the machine is with other tests;
-/// the wall clock only guards against a hang, at ten times the bound.
-pub fn lucent_in_cpu_bounded(cwd: &Path, args: &[&str], cpu_limit: std::time::Duration) -> Run {
+/// Starts `lucent` with `args` in `cwd`, its output captured.
+fn spawn_lucent(cwd: &Path, args: &[&str]) -> std::process::Child {
     use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_lucent"))
+    Command::new(env!("CARGO_BIN_EXE_lucent"))
         .args(args)
         .current_dir(cwd)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+/// Waits for a started `lucent` and collects what it printed.
+fn finish(child: std::process::Child) -> Run {
+    let out = child.wait_with_output().unwrap();
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Runs `lucent` like [`lucent_in`], but bounds the CPU time it uses (user + system, read from
+/// `/proc` while it runs), so the bound holds however busy the machine is with other tests;
+/// the wall clock only guards against a hang, at ten times the bound.
+pub fn lucent_in_cpu_bounded(cwd: &Path, args: &[&str], cpu_limit: std::time::Duration) -> Run {
+    let mut child = spawn_lucent(cwd, args);
     // utime and stime, fields 14 and 15 of /proc/PID/stat, in USER_HZ (100 per second).
     let cpu_seconds = |pid: u32| -> Option<f64> {
         let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
@@ -190,23 +205,11 @@ pub fn lucent_in_cpu_bounded(cwd: &Path, args: &[&str], cpu_limit: std::time::Du
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let out = child.wait_with_output().unwrap();
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+    finish(child)
 }
 
 pub fn lucent_in(cwd: &Path, args: &[&str], limit: std::time::Duration) -> Run {
-    use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(args)
-        .current_dir(cwd)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_lucent(cwd, args);
     let start = std::time::Instant::now();
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > limit {
@@ -215,10 +218,5 @@ pub fn lucent_in(cwd: &Path, args: &[&str], limit: std::time::Duration) -> Run {
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let out = child.wait_with_output().unwrap();
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+    finish(child)
 }
