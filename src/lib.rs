@@ -31,6 +31,7 @@ pub mod scene;
 pub mod stats;
 pub mod system;
 pub mod texture;
+pub mod texture_space;
 
 pub use color::Rgb;
 pub use error::{Error, Result};

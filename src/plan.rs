@@ -11,6 +11,8 @@ pub struct EffectPlan {
     pub subsurface: Vec<(String, ModelKind, bool)>,
     /// Translucent materials that add single scattering.
     pub single_scattering: Vec<String>,
+    /// Translucent materials applied by a texture made before the camera pass, with the method.
+    pub texture_space: Vec<(String, crate::scene::desc::SubsurfaceMethod)>,
     /// What the scene asks that cannot show (said in the plan line).
     pub notes: Vec<String>,
 }
@@ -47,6 +49,20 @@ impl EffectPlan {
             })
             .map(|(name, _)| name.clone())
             .collect();
+        let texture_space = desc
+            .materials
+            .iter()
+            .filter(|(name, _)| used.contains(name.as_str()))
+            .filter_map(|(name, m)| match m {
+                MaterialDesc::Translucent { method, model, .. }
+                    if *method != crate::scene::desc::SubsurfaceMethod::Probe
+                        && *model != ModelKind::RandomWalk =>
+                {
+                    Some((name.clone(), *method))
+                }
+                _ => None,
+            })
+            .collect();
         // A random walk finds light only by leaving through its boundary; through a smooth one
         // it leaves along one refracted direction, which never meets a point, spot or
         // directional light: with only those, the object is black.
@@ -77,6 +93,7 @@ impl EffectPlan {
         EffectPlan {
             subsurface,
             single_scattering,
+            texture_space,
             notes,
         }
     }
@@ -102,6 +119,7 @@ impl EffectPlan {
             self.subsurface
                 .iter()
                 .filter(|(_, m, _)| (*m == ModelKind::RandomWalk) == walk)
+                .filter(|(n, _, _)| !self.texture_space.iter().any(|(t, _)| t == n))
                 .map(|(n, m, _)| {
                     if walk {
                         n.clone()
@@ -123,6 +141,17 @@ impl EffectPlan {
             line += &format!(
                 " + subsurface multiple scattering by probe sampling ({})",
                 profiles.join(", ")
+            );
+        }
+        if !self.texture_space.is_empty() {
+            let named: Vec<String> = self
+                .texture_space
+                .iter()
+                .map(|(n, m)| format!("{n}: {}", m.name()))
+                .collect();
+            line += &format!(
+                " + subsurface light from textures made before the camera pass ({}; atlas, irradiance and blur per object, sizes below)",
+                named.join(", ")
             );
         }
         if !walks.is_empty() {

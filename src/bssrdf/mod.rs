@@ -49,6 +49,9 @@ pub struct Subsurface {
     pub maps: Option<Box<maps::SubsurfaceMaps>>,
     /// Which point's medium a textured profile is (`maps`).
     pub profile_at: crate::scene::desc::ProfileAt,
+    /// Set for the texture-space methods: the profile is applied by a texture made before the
+    /// camera pass (`crate::texture_space`), not by probe sampling.
+    pub texture_space: Option<crate::texture_space::Settings>,
 }
 
 /// The profile at one surface point: the material's one profile, or a textured medium's
@@ -93,6 +96,7 @@ impl Subsurface {
             medium_per_mm: None,
             maps: None,
             profile_at: crate::scene::desc::ProfileAt::Entry,
+            texture_space: None,
         }
     }
 

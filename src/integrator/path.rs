@@ -244,18 +244,30 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
     }
 
     /// Radiance arriving at the camera along `ray`.
-    pub fn radiance(&mut self, mut ray: Ray, sampler: &mut Sampler) -> Rgb {
+    pub fn radiance(&mut self, ray: Ray, sampler: &mut Sampler) -> Rgb {
+        // Emission seen directly has no competing light sample.
+        self.radiance_from(ray, sampler, true, 0.0, 0)
+    }
+
+    /// Radiance arriving along `ray` from a vertex that `bounces` scattering events into a
+    /// path chose it with density `prev_pdf` (solid angle), its emitter hits weighted against
+    /// that vertex's light sample unless `prev_delta` (the irradiance pass of
+    /// `texture_space` continues its paths this way).
+    pub fn radiance_from(
+        &mut self,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        mut prev_delta: bool,
+        mut prev_pdf: f32,
+        mut bounces: u32,
+    ) -> Rgb {
         let scene = self.scene;
         let settings = scene.integrator;
         let mut l = Rgb::BLACK;
         let mut beta = Rgb::WHITE;
-        // Emission seen directly or through delta lobes has no competing light sample.
-        let mut prev_delta = true;
-        let mut prev_pdf = 0.0f32;
         // Product of η² over refractions: Russian roulette acts on throughput without the
         // radiance scaling of refraction (pbrt-v4 section 13.1.6).
         let mut eta_scale = 1.0f32;
-        let mut bounces = 0u32;
         loop {
             let Some(hit) = self.trace(&ray) else {
                 if let Some((index, env)) = scene.environment() {
@@ -294,6 +306,15 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             let material = &scene.materials[object.material as usize];
             let bsdf = material.bsdf_at(si.uv);
             let Some(next) = (match (&material.subsurface, &material.volume) {
+                (Some(ss), _) if ss.texture_space.is_some() => self.scatter_texture_space(
+                    &si,
+                    -ray.dir,
+                    bsdf.as_deref(),
+                    ss,
+                    &mut beta,
+                    &mut l,
+                    sampler,
+                ),
                 (Some(ss), _) => self.scatter_translucent(
                     &si,
                     -ray.dir,

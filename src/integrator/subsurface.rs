@@ -11,7 +11,80 @@ use crate::math::{Frame, Sampler, cosine_hemisphere_pdf, square_to_cosine_hemisp
 use crate::scene::SurfaceHit;
 use glam::Vec3;
 
+/// What the light that entered a translucent object does first (`cross_unscattered`).
+pub(super) enum Crossing {
+    /// It crossed without scattering: the path goes on beyond the far side (or ends).
+    Through(Option<Continuation>),
+    /// It scattered: the throughput holds the scattered share.
+    Scattered,
+}
+
 impl<'a, O: RayObserver> PathTracer<'a, O> {
+    /// The light that crosses the object without scattering (what makes an object much
+    /// smaller than a mean free path look clear rather than dark, and a back-lit leaf glow):
+    /// given the refracted ray's hit on the far side, pass through with probability e^{−σt′ℓ}
+    /// averaged over channels, else scatter, each branch weighted by its per-channel fraction.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn cross_unscattered(
+        &mut self,
+        si: &SurfaceHit,
+        inside: Vec3,
+        flipped: bool,
+        far_hit: Option<crate::accel::Hit>,
+        boundary: &crate::bsdf::Bsdf,
+        ss: &Subsurface,
+        local: &crate::bssrdf::Local,
+        beta: &mut Rgb,
+        sampler: &mut Sampler,
+    ) -> Crossing {
+        let length = far_hit.map_or(f32::INFINITY, |h| h.t);
+        let pass = ss.unscattered(local, length);
+        let p_pass = ((pass[0] + pass[1] + pass[2]) / 3.0) as f32;
+        if p_pass > 0.0 && sampler.next_1d() < p_pass {
+            let Some(far_hit) = far_hit else {
+                return Crossing::Through(None);
+            };
+            let far = self.scene.surface(&far_hit);
+            if far.object != si.object {
+                return Crossing::Through(None);
+            }
+            *beta *= Rgb::new(pass[0] as f32, pass[1] as f32, pass[2] as f32) / p_pass;
+            let far_frame = Frame::from_normal(if flipped { -far.ns } else { far.ns });
+            let far_bsdf = self.textured_bsdf(&far);
+            let boundary = far_bsdf.as_deref().unwrap_or(boundary);
+            let Some(out) = boundary.sample(
+                far_frame.to_local(-inside),
+                sampler.next_1d(),
+                sampler.next_2d(),
+                TransportMode::Importance,
+            ) else {
+                return Crossing::Through(None);
+            };
+            if !out.lobe.contains(LobeFlags::TRANSMISSION) {
+                // Reflected back inside: left to the scattered branch's share.
+                return Crossing::Through(None);
+            }
+            *beta *= out.weight();
+            let dir = far_frame.to_world(out.wi_local);
+            return Crossing::Through(Some(Continuation {
+                ray: far.spawn_ray(dir),
+                pdf: out.pdf,
+                delta: out.is_delta(),
+                eta_scale: 1.0,
+            }));
+        }
+        if p_pass > 0.0 {
+            *beta *= Rgb::new(
+                (1.0 - pass[0]) as f32,
+                (1.0 - pass[1]) as f32,
+                (1.0 - pass[2]) as f32,
+            ) / (1.0 - p_pass);
+        } else {
+            sampler.next_1d();
+        }
+        Crossing::Scattered
+    }
+
     /// A translucent surface: the boundary reflects (as any surface), or transmits into the
     /// medium, whose light leaves again at an exit point found by probe sampling.
     #[allow(clippy::too_many_arguments)]
@@ -36,55 +109,19 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         };
         let outward = |n: Vec3| if flipped { -n } else { n };
 
-        // The light that crosses the object without scattering (what makes an object much
-        // smaller than a mean free path look clear rather than dark): trace the refracted ray
-        // to the far side; pass through with probability e^{−σt′ℓ} averaged over channels,
-        // else diffuse, each branch weighted by its own per-channel fraction.
+        // The light that crosses without scattering: trace the refracted ray to the far side.
         let inner = si.spawn_ray(inside);
         let far_hit = self.trace(&inner);
-        let length = far_hit.map_or(f32::INFINITY, |h| h.t);
         if let Some(single) = &ss.single {
+            let length = far_hit.map_or(f32::INFINITY, |h| h.t);
             let added = self.single_scattering(si, inside, length, ss, single, sampler);
             *l += *beta * added;
         }
         let local = ss.at_camera(si.uv);
-        let pass = ss.unscattered(&local, length);
-        let p_pass = ((pass[0] + pass[1] + pass[2]) / 3.0) as f32;
-        if p_pass > 0.0 && sampler.next_1d() < p_pass {
-            let far = self.scene.surface(&far_hit?);
-            if far.object != si.object {
-                return None;
-            }
-            *beta *= Rgb::new(pass[0] as f32, pass[1] as f32, pass[2] as f32) / p_pass;
-            let far_frame = Frame::from_normal(outward(far.ns));
-            let far_bsdf = self.textured_bsdf(&far);
-            let boundary = far_bsdf.as_deref().unwrap_or(boundary);
-            let out = boundary.sample(
-                far_frame.to_local(-inside),
-                sampler.next_1d(),
-                sampler.next_2d(),
-                TransportMode::Importance,
-            )?;
-            if !out.lobe.contains(LobeFlags::TRANSMISSION) {
-                return None; // reflected back inside: left to the diffuse branch's share
-            }
-            *beta *= out.weight();
-            let dir = far_frame.to_world(out.wi_local);
-            return Some(Continuation {
-                ray: far.spawn_ray(dir),
-                pdf: out.pdf,
-                delta: out.is_delta(),
-                eta_scale: 1.0,
-            });
-        }
-        if p_pass > 0.0 {
-            *beta *= Rgb::new(
-                (1.0 - pass[0]) as f32,
-                (1.0 - pass[1]) as f32,
-                (1.0 - pass[2]) as f32,
-            ) / (1.0 - p_pass);
-        } else {
-            sampler.next_1d();
+        if let Crossing::Through(c) = self.cross_unscattered(
+            si, inside, flipped, far_hit, boundary, ss, &local, beta, sampler,
+        ) {
+            return c;
         }
 
         // Probe for an exit point: the chord the material proposes, traced here.

@@ -49,21 +49,43 @@ pub struct GaussianFit {
 /// Luebke's skin fit (their table 14-1 has ratios of 2.6 to 7.6).
 pub const VARIANCE_RATIO: f64 = 3.0;
 
+/// Variances from r_lo²/64 to r_hi²/2 in ratios of [`VARIANCE_RATIO`], r_lo the smallest radius
+/// holding 2% of a table's energy and r_hi the largest holding 99.5%.
+fn variance_set(tables: &[&super::RadialTable]) -> Vec<f64> {
+    let lo = tables
+        .iter()
+        .map(|t| t.radius_for_fraction(0.02))
+        .fold(f64::INFINITY, f64::min);
+    let hi = tables
+        .iter()
+        .map(|t| t.radius_for_fraction(0.995))
+        .fold(0.0, f64::max);
+    let (v_min, v_max) = ((lo * lo / 64.0).max(1e-12), (hi * hi / 2.0).max(1e-12));
+    let count = (((v_max / v_min).ln() / VARIANCE_RATIO.ln()).ceil() as usize + 1).clamp(1, 24);
+    (0..count)
+        .map(|k| v_min * VARIANCE_RATIO.powi(k as i32))
+        .collect()
+}
+
 impl GaussianSum {
     /// Fits a tabulated profile (its [`super::RadialTable`]'s nodes, dense near 0) with
     /// non-negative weights on variances from r_lo²/64 to r_hi²/2 in ratios of
     /// [`VARIANCE_RATIO`], r_lo and r_hi the radii holding 2% and 99.5% of its energy.
     pub fn fit(table: &super::RadialTable) -> GaussianFit {
-        let (lo, hi) = (
-            table.radius_for_fraction(0.02),
-            table.radius_for_fraction(0.995),
-        );
-        let (v_min, v_max) = ((lo * lo / 64.0).max(1e-12), (hi * hi / 2.0).max(1e-12));
-        let count = (((v_max / v_min).ln() / VARIANCE_RATIO.ln()).ceil() as usize + 1).clamp(1, 24);
-        let variances: Vec<f64> = (0..count)
-            .map(|k| v_min * VARIANCE_RATIO.powi(k as i32))
-            .collect();
+        let variances = variance_set(&[table]);
         Self::fit_variances(&table.radii_mm, &table.values, &variances)
+    }
+
+    /// One fit per channel on one shared set of variances (spanning every channel's range),
+    /// so that texture-space diffusion blurs each Gaussian once for all three channels
+    /// (d'Eon, Luebke & Enderton 2007 fit skin's RGB profiles on shared variances too).
+    /// `scales` multiply each channel's tabulated values (a profile's reflectance scale).
+    pub fn fit_shared(tables: [&super::RadialTable; 3], scales: [f64; 3]) -> [GaussianFit; 3] {
+        let variances = variance_set(&tables);
+        [0, 1, 2].map(|c| {
+            let values: Vec<f64> = tables[c].values.iter().map(|v| v * scales[c]).collect();
+            Self::fit_variances(&tables[c].radii_mm, &values, &variances)
+        })
     }
 
     /// The non-negative least-squares fit of the radial density 2πr·R (weight r²·dr) of
@@ -149,6 +171,43 @@ mod tests {
             fit.relative_error < 1e-6 && fit.total_error.abs() < 1e-4,
             "{fit:?}"
         );
+    }
+
+    #[test]
+    fn shared_variances_keep_each_channels_total_within_a_percent() {
+        // Texture-space diffusion's requirement: ∫2πr G dr = Rd within 1% per channel, with
+        // the fit error reported. Measured: marble's dipole shares 14 variances, totals within
+        // 0.1%, densities within 0.5%.
+        for kind in [
+            ModelKind::Dipole,
+            ModelKind::BetterDipole,
+            ModelKind::Burley,
+        ] {
+            let spec = ProfileSpec::homogeneous(presets::jensen_2001()["marble"].coefficients());
+            let profile = spec.build(kind).unwrap();
+            let ch = &profile.channels;
+            let fits =
+                GaussianSum::fit_shared([&ch[0].table, &ch[1].table, &ch[2].table], [1.0; 3]);
+            for (c, fit) in fits.iter().enumerate() {
+                assert_eq!(fit.sum.variances_mm2, fits[0].sum.variances_mm2);
+                let rd = ch[c].total_reflectance();
+                assert!(
+                    (fit.sum.total() / rd - 1.0).abs() < 0.01,
+                    "{kind:?} channel {c}: {} vs {rd}",
+                    fit.sum.total()
+                );
+                let bound = if kind == ModelKind::Burley {
+                    0.05
+                } else {
+                    0.01
+                };
+                assert!(
+                    fit.relative_error < bound,
+                    "{kind:?} {c}: {}",
+                    fit.relative_error
+                );
+            }
+        }
     }
 
     #[test]

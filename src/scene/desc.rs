@@ -220,6 +220,16 @@ pub enum MaterialDesc {
         /// to be semi-infinite. Replaces preset and coefficients.
         #[serde(default)]
         layers: Vec<LayerDesc>,
+        /// How the profile is applied: probe sampling, or a texture made before the camera
+        /// pass (`texture_space`).
+        #[serde(default)]
+        method: SubsurfaceMethod,
+        /// Texture-space methods: atlas texels per mm on the surface.
+        #[serde(default)]
+        texels_per_mm: Option<f32>,
+        /// Texture-space methods: irradiance samples per texel.
+        #[serde(default)]
+        irradiance_samples: Option<u32>,
     },
     /// A black body that emits radiance (W·m⁻²·sr⁻¹ in scene units): area lights are
     /// objects with this material.
@@ -316,6 +326,36 @@ pub enum Normalization {
     Surface,
     /// The profile as derived: on finite objects the part beyond their surface is lost.
     HalfSpace,
+}
+
+/// How a diffusion profile turns into light leaving a translucent object.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+pub enum SubsurfaceMethod {
+    /// Exit points found by probe rays (`bssrdf`): unbiased for the profile.
+    #[default]
+    #[serde(rename = "probe")]
+    Probe,
+    /// Texture-space diffusion: irradiance blurred in the object's UV atlas.
+    #[serde(rename = "texture-space")]
+    TextureSpace,
+    /// The depth-map approximation alone: local light plus light through the thickness.
+    #[serde(rename = "depth-map")]
+    DepthMap,
+    /// Both: the blur plus the light through the thickness (d'Eon's modified translucent
+    /// shadow maps).
+    #[serde(rename = "texture-space+depth-map")]
+    TextureSpaceDepthMap,
+}
+
+impl SubsurfaceMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            SubsurfaceMethod::Probe => "probe",
+            SubsurfaceMethod::TextureSpace => "texture-space",
+            SubsurfaceMethod::DepthMap => "depth-map",
+            SubsurfaceMethod::TextureSpaceDepthMap => "texture-space+depth-map",
+        }
+    }
 }
 
 /// Where a textured medium's profile is read from the maps.

@@ -296,6 +296,9 @@ pub fn subsurface_from_desc(
         layers,
         single_scattering,
         normalization,
+        method,
+        texels_per_mm,
+        irradiance_samples,
         ..
     } = m
     else {
@@ -328,6 +331,16 @@ pub fn subsurface_from_desc(
         ss.single = Some(top.map(|c| (c.sigma_s, c.sigma_t(), c.g)));
     }
     ss.normalization = *normalization;
+    if *method != crate::scene::desc::SubsurfaceMethod::Probe {
+        ss.texture_space = Some(crate::texture_space::Settings {
+            method: *method,
+            texels_per_mm: texels_per_mm.map(|d| d as f64),
+            irradiance_samples: irradiance_samples
+                .unwrap_or(crate::texture_space::DEFAULT_IRRADIANCE_SAMPLES),
+        });
+        // The texture holds the half-space profile: no surface renormalization is measured.
+        ss.normalization = crate::scene::desc::Normalization::HalfSpace;
+    }
     if let crate::profile::Medium::Homogeneous(c) = &spec.medium {
         ss.medium_per_mm = Some(*c);
     }
@@ -387,6 +400,14 @@ pub fn textured_subsurface(
     else {
         return Err("not a translucent material".into());
     };
+    if let MaterialDesc::Translucent { method, .. } = m
+        && *method != crate::scene::desc::SubsurfaceMethod::Probe
+    {
+        return Err(format!(
+            "method = \"{}\" blurs with one profile: a textured medium's profile varies over the surface",
+            method.name()
+        ));
+    }
     if *single_scattering {
         return Err("single scattering is not computed for textured media (its once-scattered split is per medium)".into());
     }

@@ -209,6 +209,8 @@ pub struct Scene {
     pub stats: LoadStats,
     /// Per object, the probe-sampled profile's renormalization to the object's surface.
     pub reach: Vec<Option<crate::integrator::reach::ReachTable>>,
+    /// Per object, the textures of a texture-space material (none for any other).
+    pub texture_space: Vec<Option<std::sync::Arc<crate::texture_space::TextureSpaceMaps>>>,
 }
 
 impl Scene {

@@ -15,6 +15,8 @@ pub struct TexelSample {
     pub n: Vec3,
     /// Millimetres on the surface per texel step in u and in v.
     pub stretch_mm: [f32; 2],
+    /// Barycentrics of the triangle's second and third vertices.
+    pub bary: [f32; 2],
 }
 
 #[derive(Clone, Debug)]
@@ -25,6 +27,10 @@ pub struct Atlas {
     pub texels: Vec<Option<TexelSample>>,
     /// Texel centres inside more than one triangle: zero for a valid atlas.
     pub overlapping: usize,
+    /// Whether the atlas repeats in u and in v: UVs beyond [0, 1] there (the sphere-derived
+    /// meshes' seam triangles reach u = 1.16) wrap around, as a repeating texture reads them,
+    /// and so do the blurs, so light crosses such a seam as it crosses the surface.
+    pub wrap: [bool; 2],
 }
 
 impl Atlas {
@@ -40,6 +46,13 @@ impl Atlas {
     ) -> Atlas {
         let mut texels: Vec<Option<TexelSample>> = vec![None; width * height];
         let mut overlapping = 0;
+        let beyond = |f: fn(&Vec2) -> f32| {
+            indices
+                .iter()
+                .flatten()
+                .any(|&i| !(-1e-4..=1.0 + 1e-4).contains(&f(&uvs[i as usize])))
+        };
+        let wrap = [beyond(|uv| uv.x), beyond(|uv| uv.y)];
         for (t, tri) in indices.iter().enumerate() {
             let [a, b, c] = tri.map(|i| i as usize);
             // Texel coordinates of the vertices: x = u·w − ½, y = (1 − v)·h − ½.
@@ -64,17 +77,19 @@ impl Atlas {
                 (dpdu.length() as f64 * mm_per_unit / width as f64) as f32,
                 (dpdv.length() as f64 * mm_per_unit / height as f64) as f32,
             ];
-            let lo = ta.min(tb).min(tc).ceil().max(Vec2::ZERO);
-            let hi = ta
-                .max(tb)
-                .max(tc)
-                .floor()
-                .min(Vec2::new(width as f32 - 1.0, height as f32 - 1.0));
+            let (mut lo, mut hi) = (ta.min(tb).min(tc).ceil(), ta.max(tb).max(tc).floor());
+            let size = Vec2::new(width as f32, height as f32);
+            for k in 0..2 {
+                if !wrap[k] {
+                    lo[k] = lo[k].max(0.0);
+                    hi[k] = hi[k].min(size[k] - 1.0);
+                }
+            }
             if lo.x > hi.x || lo.y > hi.y {
                 continue;
             }
-            for y in lo.y as usize..=hi.y as usize {
-                for x in lo.x as usize..=hi.x as usize {
+            for y in lo.y as i64..=hi.y as i64 {
+                for x in lo.x as i64..=hi.x as i64 {
                     let q = Vec2::new(x as f32, y as f32);
                     // Barycentrics by edge functions; a texel centre on a shared edge belongs
                     // to the triangle whose inside it is by the top-left rule's tolerance.
@@ -85,7 +100,11 @@ impl Atlas {
                     if w_a < eps || w_b < eps || w_c < eps {
                         continue;
                     }
-                    let slot = &mut texels[y * width + x];
+                    let (xi, yi) = (
+                        x.rem_euclid(width as i64) as usize,
+                        y.rem_euclid(height as i64) as usize,
+                    );
+                    let slot = &mut texels[yi * width + xi];
                     if slot.is_some() {
                         // A centre exactly on a shared edge is inside both: not an overlap.
                         if w_a.min(w_b).min(w_c) > 1e-4 {
@@ -101,6 +120,7 @@ impl Atlas {
                         p,
                         n,
                         stretch_mm,
+                        bary: [w_b, w_c],
                     });
                 }
             }
@@ -110,6 +130,7 @@ impl Atlas {
             height,
             texels,
             overlapping,
+            wrap,
         }
     }
 

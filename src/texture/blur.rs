@@ -25,47 +25,63 @@ pub fn blur(atlas: &Atlas, image: &[Rgb], variance_mm2: f64) -> Vec<Rgb> {
     pass(atlas, &horizontal, variance_mm2, 1)
 }
 
-/// One separable pass along u (`axis` 0, along rows) or v (1, along columns).
+/// One separable pass along u (`axis` 0, along rows) or v (1, along columns); rows of the
+/// output in parallel.
 fn pass(atlas: &Atlas, image: &[Rgb], variance_mm2: f64, axis: usize) -> Vec<Rgb> {
+    use rayon::prelude::*;
     let (w, h) = (atlas.width as i64, atlas.height as i64);
     let sigma_mm = variance_mm2.sqrt();
     let mut out = image.to_vec();
-    for y in 0..h {
-        for x in 0..w {
-            let i = (y * w + x) as usize;
-            let Some(t) = atlas.texels[i] else { continue };
-            let step_mm = t.stretch_mm[axis] as f64;
-            if !(step_mm > 0.0) {
-                continue;
-            }
-            let reach = ((REACH_SIGMAS * sigma_mm / step_mm).ceil() as i64).min(w.max(h));
-            let (mut sum, mut norm) = ([0.0f64; 3], 0.0f64);
-            for k in -reach..=reach {
-                let (xx, yy) = if axis == 0 { (x + k, y) } else { (x, y + k) };
-                if xx < 0 || yy < 0 || xx >= w || yy >= h {
+    out.par_chunks_mut(atlas.width)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let y = y as i64;
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                let Some(t) = atlas.texels[i] else { continue };
+                let step_mm = t.stretch_mm[axis] as f64;
+                if !(step_mm > 0.0) {
                     continue;
                 }
-                let j = (yy * w + xx) as usize;
-                if atlas.texels[j].is_none() {
-                    continue;
+                // At most half the atlas either way, so a wrapping pass takes no texel twice.
+                let reach = ((REACH_SIGMAS * sigma_mm / step_mm).ceil() as i64).min(if axis == 0 {
+                    (w - 1) / 2
+                } else {
+                    (h - 1) / 2
+                });
+                let (mut sum, mut norm) = ([0.0f64; 3], 0.0f64);
+                for k in -reach..=reach {
+                    let (mut xx, mut yy) = if axis == 0 { (x + k, y) } else { (x, y + k) };
+                    if atlas.wrap[0] {
+                        xx = xx.rem_euclid(w);
+                    }
+                    if atlas.wrap[1] {
+                        yy = yy.rem_euclid(h);
+                    }
+                    if xx < 0 || yy < 0 || xx >= w || yy >= h {
+                        continue;
+                    }
+                    let j = (yy * w + xx) as usize;
+                    if atlas.texels[j].is_none() {
+                        continue;
+                    }
+                    let d = k as f64 * step_mm;
+                    let weight = (-d * d / (2.0 * variance_mm2)).exp();
+                    let v = image[j];
+                    sum[0] += weight * v.r as f64;
+                    sum[1] += weight * v.g as f64;
+                    sum[2] += weight * v.b as f64;
+                    norm += weight;
                 }
-                let d = k as f64 * step_mm;
-                let weight = (-d * d / (2.0 * variance_mm2)).exp();
-                let v = image[j];
-                sum[0] += weight * v.r as f64;
-                sum[1] += weight * v.g as f64;
-                sum[2] += weight * v.b as f64;
-                norm += weight;
+                if norm > 0.0 {
+                    row[x as usize] = Rgb::new(
+                        (sum[0] / norm) as f32,
+                        (sum[1] / norm) as f32,
+                        (sum[2] / norm) as f32,
+                    );
+                }
             }
-            if norm > 0.0 {
-                out[i] = Rgb::new(
-                    (sum[0] / norm) as f32,
-                    (sum[1] / norm) as f32,
-                    (sum[2] / norm) as f32,
-                );
-            }
-        }
-    }
+        });
     out
 }
 
@@ -180,5 +196,52 @@ mod tests {
         }
         let scale = direct.iter().map(|v| v.r).fold(0.0f32, f32::max);
         assert!(worst < 2e-3 * scale, "{worst} of {scale}");
+    }
+}
+
+#[cfg(test)]
+mod energy {
+    use super::*;
+    use crate::geometry::Mesh;
+
+    #[test]
+    fn a_blur_conserves_the_textures_energy_away_from_borders() {
+        // Σ texels × texel area before and after, for an image that is zero within 4σ of the
+        // borders (where renormalization over covered texels changes the weights): 1e-4.
+        let m = Mesh::quad();
+        let (n, side) = (160usize, 40.0);
+        let atlas = Atlas::rasterize(&m.positions, &m.normals, &m.uvs, &m.indices, (n, n), side);
+        let image: Vec<Rgb> = (0..n * n)
+            .map(|i| {
+                let (x, y) = (i % n, i / n);
+                if (40..120).contains(&x) && (40..120).contains(&y) {
+                    let v = ((x * 31 + y * 17) % 23) as f32 / 23.0;
+                    Rgb::new(v, 1.0 - v, 0.5)
+                } else {
+                    Rgb::BLACK
+                }
+            })
+            .collect();
+        let texel_area = (side / n as f64).powi(2);
+        let energy = |img: &[Rgb]| -> [f64; 3] {
+            let mut e = [0.0; 3];
+            for v in img {
+                e[0] += v.r as f64 * texel_area;
+                e[1] += v.g as f64 * texel_area;
+                e[2] += v.b as f64 * texel_area;
+            }
+            e
+        };
+        let before = energy(&image);
+        // σ = 2 mm: 4σ = 8 mm = 32 texels, inside the 40-texel margin.
+        let after = energy(&blur(&atlas, &image, 4.0));
+        for c in 0..3 {
+            assert!(
+                (after[c] / before[c] - 1.0).abs() < 1e-4,
+                "{c}: {} vs {}",
+                after[c],
+                before[c]
+            );
+        }
     }
 }

@@ -17,6 +17,7 @@ pub mod image;
 pub mod noise;
 pub mod procedural;
 pub mod surface;
+pub mod unwrap;
 
 pub use image::{ImageMap, Wrap};
 pub use procedural::{Checkerboard, Marble, Noise};

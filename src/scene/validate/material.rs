@@ -189,8 +189,57 @@ impl MaterialDesc {
                 g,
                 model,
                 thickness_mm,
+                method,
+                texels_per_mm,
+                irradiance_samples,
+                single_scattering,
                 ..
             } => {
+                use crate::scene::desc::SubsurfaceMethod;
+                if *method != SubsurfaceMethod::Probe {
+                    let why = if *model == crate::profile::ModelKind::RandomWalk {
+                        Some((
+                            "model",
+                            "the random walk simulates the medium itself: it has no profile to put in a texture",
+                            "choose a diffusion model, or method = \"probe\"",
+                        ))
+                    } else if thickness_mm.is_some() {
+                        Some((
+                            "thickness_mm",
+                            "the texture-space methods use half-space profiles (their depth-map term carries light through thin parts)",
+                            "remove thickness_mm, or use method = \"probe\" for a slab profile",
+                        ))
+                    } else if *single_scattering {
+                        Some((
+                            "single_scattering",
+                            "single scattering is computed along probe paths, not in texture space",
+                            "set single_scattering = false, or use method = \"probe\"",
+                        ))
+                    } else {
+                        None
+                    };
+                    if let Some((field, problem, fix)) = why {
+                        return Err(c.fail(
+                            &place(field),
+                            format!("{problem} (method = \"{}\")", method.name()),
+                            fix,
+                        ));
+                    }
+                }
+                if let Some(d) = texels_per_mm {
+                    c.positive(
+                        &place("texels_per_mm"),
+                        *d,
+                        "give a positive density, e.g. texels_per_mm = 4",
+                    )?;
+                }
+                if irradiance_samples == &Some(0) {
+                    return Err(c.fail(
+                        &place("irradiance_samples"),
+                        "0 samples leave the irradiance texture black".into(),
+                        "give at least 1 (16 is the default)",
+                    ));
+                }
                 if let Some(ior) = ior {
                     c.positive(&place("ior"), *ior, ior_fix)?;
                     c.limit(&place("ior"), *ior, limits::check_eta)?;
