@@ -34,6 +34,11 @@ pub struct AccuracyArgs {
     /// mode: every applicable model, each with and without single scattering, and the walk).
     #[arg(long = "model", value_enum)]
     models: Vec<ModelKind>,
+    /// Scene mode: how the profiles are applied (probe sampling, texture-space diffusion, the
+    /// depth-map approximation, or both of the last); every method by default. The random
+    /// walk counts as a probe method here.
+    #[arg(long = "method", value_enum)]
+    methods: Vec<lucent::scene::desc::SubsurfaceMethod>,
     /// Scene mode: what every diffusion profile's total is kept on, instead of each
     /// material's own `normalization` (object: calibrated by walks inside the object;
     /// surface: the half-space total over the object's surface; half-space: as derived).
@@ -97,6 +102,7 @@ fn run_scene(scene_path: &Path, a: &AccuracyArgs) -> Result<()> {
     let methods: Vec<Method> = Method::all()
         .into_iter()
         .filter(|m| a.models.is_empty() || a.models.contains(&m.model))
+        .filter(|m| a.methods.is_empty() || a.methods.contains(&m.transport))
         .collect();
     let options = AccuracyOptions {
         reference_spp,

@@ -157,3 +157,86 @@ pub fn run_textures(a: BenchTexturesArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[derive(Args)]
+pub struct BenchTextureSpaceArgs {
+    #[arg(default_value = "scenes/accuracy.toml")]
+    scene: PathBuf,
+    /// Samples per pixel of the render-cost comparison.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    spp: u32,
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
+    repeats: u64,
+    /// Samples per pixel of the random-walk reference the bias floors are measured against.
+    #[arg(long, default_value_t = 1024)]
+    reference_spp: u32,
+    /// Budgets (spp) of the time-to-floor comparison.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8, 16, 32, 64, 128, 256])]
+    budgets: Vec<u32>,
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run_texture_space(a: BenchTextureSpaceArgs) -> Result<()> {
+    let r = lucent::texture_space::bench::run(
+        &a.scene,
+        a.spp,
+        a.repeats as usize,
+        a.reference_spp,
+        &a.budgets,
+    )?;
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&r).expect("a report of numbers serializes")
+        );
+        return Ok(());
+    }
+    out!("scene {}", r.scene);
+    for s in &r.setup {
+        out!(
+            "set-up at {:.2} texels/mm: {} texels ({} covered), {} samples/texel: {:.3} s = {:.2} s per million texels (atlas {:.3}, irradiance {:.3}, blur {:.3})",
+            s.texels_per_mm,
+            s.texels,
+            s.covered,
+            s.irradiance_samples,
+            s.seconds,
+            s.seconds_per_million_texels,
+            s.times.atlas,
+            s.times.irradiance,
+            s.times.blur
+        );
+    }
+    out!(
+        "render: texture-space {:.0} ns/sample, opaque {:.0} ns/sample: {:.3}x",
+        r.render.translucent_ns_per_sample,
+        r.render.opaque_ns_per_sample,
+        r.render.ratio
+    );
+    for f in &r.floors {
+        out!(
+            "{:28} bias floor {:.2}%, reached in {}",
+            f.method,
+            100.0 * f.bias_floor,
+            match f.seconds_to_floor {
+                Some(t) => format!("{t:.3} s"),
+                None => format!("more than {:.3} s (still improving)", f.largest_seconds),
+            }
+        );
+    }
+    if let Some(s) = r.speedup_to_floor {
+        let bound = r
+            .floors
+            .first()
+            .is_some_and(|f| f.seconds_to_floor.is_none());
+        out!(
+            "texture-space reaches its floor {s:.1}x sooner{}",
+            if bound {
+                " (at least: the probe method was still improving)"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}

@@ -11,6 +11,7 @@ pub mod merge;
 pub mod mesh;
 pub mod profile;
 pub mod render;
+pub mod texture_space;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -71,6 +72,11 @@ pub enum Command {
     BenchTranslucent(bench::BenchTranslucentArgs),
     /// Time per sample of textured scenes against the same scenes with each map's mean.
     BenchTextures(bench::BenchTexturesArgs),
+    /// What texture-space diffusion costs: set-up per million texels, render cost against the
+    /// opaque object, and time to its bias floor against the probe-sampled dipole's.
+    BenchTextureSpace(bench::BenchTextureSpaceArgs),
+    /// Write a scene's texture-space textures (irradiance, exitance) as images.
+    TextureSpace(texture_space::TextureSpaceArgs),
     /// Measure BVH build time, bare BVH throughput on the renderer's rays, and renderer speed.
     Bench(bench::BenchArgs),
 }
@@ -93,6 +99,8 @@ impl Command {
             Command::Accuracy(a) => accuracy::run(a),
             Command::BenchTranslucent(a) => bench::run_translucent(a),
             Command::BenchTextures(a) => bench::run_textures(a),
+            Command::BenchTextureSpace(a) => bench::run_texture_space(a),
+            Command::TextureSpace(a) => texture_space::run(a),
             Command::Bench(a) => bench::run(a),
         }?;
         Ok(ExitCode::SUCCESS)

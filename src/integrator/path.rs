@@ -210,6 +210,19 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
     ) -> Rgb {
         let u_light = sampler.next_1d();
         let u_point = sampler.next_2d();
+        self.direct_light_from(si, u_light, u_point, f_cos, scatter_pdf)
+    }
+
+    /// As `direct_light`, from explicit random numbers (`u_light` picks the light, `u_point`
+    /// the point on it), for callers that stratify them.
+    pub(super) fn direct_light_from(
+        &mut self,
+        si: &SurfaceHit,
+        u_light: f32,
+        u_point: glam::Vec2,
+        f_cos: impl Fn(Vec3) -> Option<Rgb>,
+        scatter_pdf: impl Fn(Vec3) -> f32,
+    ) -> Rgb {
         if !self.scene.integrator.light_sampling {
             return Rgb::BLACK;
         }

@@ -65,17 +65,21 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
     /// its shading normal): E = ∫T(θ)L(ω)cos θ dω with T the boundary's transmittance, by
     /// next-event estimation and a cosine-sampled path (the light it finds at emitters
     /// weighted against the light sample by the power heuristic), so every light and the
-    /// light reflected by the rest of the scene are counted.
+    /// light reflected by the rest of the scene are counted. `u` holds the light choice, the
+    /// point on the light and the direction's random numbers (stratified over a texel's
+    /// samples by the caller); the path beyond draws from `sampler`.
     pub fn texel_irradiance(
         &mut self,
         si: &SurfaceHit,
         transmittance: &BoundaryTransmittance,
+        u: [f32; 5],
         sampler: &mut Sampler,
     ) -> Rgb {
         let (n, ng) = (si.ns, si.ng);
-        let direct = self.direct_light(
+        let direct = self.direct_light_from(
             si,
-            sampler,
+            u[0],
+            glam::Vec2::new(u[1], u[2]),
             |wi| {
                 let cos = wi.dot(n);
                 (cos > 0.0 && wi.dot(ng) > 0.0).then(|| Rgb::splat(transmittance.at(cos) * cos))
@@ -83,7 +87,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             |wi| cosine_hemisphere_pdf(wi.dot(n)),
         );
         let frame = Frame::from_normal(n);
-        let wi_local = square_to_cosine_hemisphere(sampler.next_2d());
+        let wi_local = square_to_cosine_hemisphere(glam::Vec2::new(u[3], u[4]));
         let wi = frame.to_world(wi_local);
         if wi_local.z <= 0.0 || wi.dot(ng) <= 0.0 || self.scene.integrator.max_depth < 1 {
             return direct;

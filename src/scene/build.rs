@@ -513,12 +513,7 @@ fn build_texture_space(scene: &mut Scene, scene_path: &Path) -> Result<()> {
             &settings,
             TEXTURE_SPACE_SEED ^ o as u64,
         )
-        .map_err(|e| {
-            fail(
-                e,
-                "lower texels_per_mm, or give the mesh a UV atlas without overlaps (Blender's Smart UV Project, or xatlas)",
-            )
-        })?;
+        .map_err(|e| fail(e.problem, e.fix))?;
         let worst_fit = maps.fit_error.iter().copied().fold(0.0, f64::max);
         let worst_total = maps.total_error.iter().map(|e| e.abs()).fold(0.0, f64::max);
         scene.stats.notes.push(format!(

@@ -329,21 +329,27 @@ pub enum Normalization {
 }
 
 /// How a diffusion profile turns into light leaving a translucent object.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize, clap::ValueEnum,
+)]
 pub enum SubsurfaceMethod {
     /// Exit points found by probe rays (`bssrdf`): unbiased for the profile.
     #[default]
     #[serde(rename = "probe")]
+    #[value(name = "probe")]
     Probe,
     /// Texture-space diffusion: irradiance blurred in the object's UV atlas.
     #[serde(rename = "texture-space")]
+    #[value(name = "texture-space")]
     TextureSpace,
     /// The depth-map approximation alone: local light plus light through the thickness.
     #[serde(rename = "depth-map")]
+    #[value(name = "depth-map")]
     DepthMap,
     /// Both: the blur plus the light through the thickness (d'Eon's modified translucent
     /// shadow maps).
     #[serde(rename = "texture-space+depth-map")]
+    #[value(name = "texture-space+depth-map")]
     TextureSpaceDepthMap,
 }
 

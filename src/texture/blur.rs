@@ -15,31 +15,64 @@ use crate::color::Rgb;
 /// variance (a truncated normal at ±4σ has variance σ²·(1 − 8φ(4)/(2Φ(4) − 1)) = 0.9989σ²).
 const REACH_SIGMAS: f64 = 4.0;
 
+/// What a blur reads of an atlas (or of a coarser level of one, `super::pyramid`): its size,
+/// whether it wraps, and the stretch of each covered texel.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub width: usize,
+    pub height: usize,
+    pub wrap: [bool; 2],
+    /// Millimetres per texel step in u and v; None for gutter texels.
+    pub stretch_mm: Vec<Option<[f32; 2]>>,
+}
+
+impl Grid {
+    pub fn of(atlas: &Atlas) -> Grid {
+        Grid {
+            width: atlas.width,
+            height: atlas.height,
+            wrap: atlas.wrap,
+            stretch_mm: atlas
+                .texels
+                .iter()
+                .map(|t| t.map(|t| t.stretch_mm))
+                .collect(),
+        }
+    }
+}
+
 /// `image` (one value per atlas texel) blurred by a Gaussian of variance `variance_mm2`.
 pub fn blur(atlas: &Atlas, image: &[Rgb], variance_mm2: f64) -> Vec<Rgb> {
-    assert_eq!(image.len(), atlas.width * atlas.height);
+    blur_grid(&Grid::of(atlas), image, variance_mm2)
+}
+
+/// As [`blur`], on any grid.
+pub fn blur_grid(grid: &Grid, image: &[Rgb], variance_mm2: f64) -> Vec<Rgb> {
+    assert_eq!(image.len(), grid.width * grid.height);
     if !(variance_mm2 > 0.0) {
         return image.to_vec();
     }
-    let horizontal = pass(atlas, image, variance_mm2, 0);
-    pass(atlas, &horizontal, variance_mm2, 1)
+    let horizontal = pass(grid, image, variance_mm2, 0);
+    pass(grid, &horizontal, variance_mm2, 1)
 }
 
 /// One separable pass along u (`axis` 0, along rows) or v (1, along columns); rows of the
 /// output in parallel.
-fn pass(atlas: &Atlas, image: &[Rgb], variance_mm2: f64, axis: usize) -> Vec<Rgb> {
+fn pass(grid: &Grid, image: &[Rgb], variance_mm2: f64, axis: usize) -> Vec<Rgb> {
     use rayon::prelude::*;
-    let (w, h) = (atlas.width as i64, atlas.height as i64);
+    let (w, h) = (grid.width as i64, grid.height as i64);
     let sigma_mm = variance_mm2.sqrt();
     let mut out = image.to_vec();
-    out.par_chunks_mut(atlas.width)
+    out.par_chunks_mut(grid.width)
         .enumerate()
         .for_each(|(y, row)| {
             let y = y as i64;
             for x in 0..w {
                 let i = (y * w + x) as usize;
-                let Some(t) = atlas.texels[i] else { continue };
-                let step_mm = t.stretch_mm[axis] as f64;
+                let Some(stretch) = grid.stretch_mm[i] else {
+                    continue;
+                };
+                let step_mm = stretch[axis] as f64;
                 if !(step_mm > 0.0) {
                     continue;
                 }
@@ -50,28 +83,38 @@ fn pass(atlas: &Atlas, image: &[Rgb], variance_mm2: f64, axis: usize) -> Vec<Rgb
                     (h - 1) / 2
                 });
                 let (mut sum, mut norm) = ([0.0f64; 3], 0.0f64);
-                for k in -reach..=reach {
+                let mut add = |k: i64, weight: f64| {
                     let (mut xx, mut yy) = if axis == 0 { (x + k, y) } else { (x, y + k) };
-                    if atlas.wrap[0] {
+                    if grid.wrap[0] {
                         xx = xx.rem_euclid(w);
                     }
-                    if atlas.wrap[1] {
+                    if grid.wrap[1] {
                         yy = yy.rem_euclid(h);
                     }
                     if xx < 0 || yy < 0 || xx >= w || yy >= h {
-                        continue;
+                        return;
                     }
                     let j = (yy * w + xx) as usize;
-                    if atlas.texels[j].is_none() {
-                        continue;
+                    if grid.stretch_mm[j].is_none() {
+                        return;
                     }
-                    let d = k as f64 * step_mm;
-                    let weight = (-d * d / (2.0 * variance_mm2)).exp();
                     let v = image[j];
                     sum[0] += weight * v.r as f64;
                     sum[1] += weight * v.g as f64;
                     sum[2] += weight * v.b as f64;
                     norm += weight;
+                };
+                // e^{−(k·s)²/2v} by recurrence, w(k+1) = w(k)·r(k), r(k+1) = r(k)·q, with
+                // q = e^{−s²/v}: two products a tap instead of an exponential.
+                let q = (-step_mm * step_mm / variance_mm2).exp();
+                let (mut weight, mut ratio) =
+                    (1.0f64, (-step_mm * step_mm / (2.0 * variance_mm2)).exp());
+                add(0, 1.0);
+                for k in 1..=reach {
+                    weight *= ratio;
+                    ratio *= q;
+                    add(k, weight);
+                    add(-k, weight);
                 }
                 if norm > 0.0 {
                     row[x as usize] = Rgb::new(

@@ -16,6 +16,7 @@ pub mod blur;
 pub mod image;
 pub mod noise;
 pub mod procedural;
+pub mod pyramid;
 pub mod surface;
 pub mod unwrap;
 

@@ -128,6 +128,28 @@ impl SlabTransmittance {
     }
 }
 
+/// Sample `s` of `n` of a texel's irradiance: the light choice stratified in 1D, the point on
+/// the light and the direction each by the R2 lattice (Roberts 2018, "The Unreasonable
+/// Effectiveness of Quasirandom Sequences": steps 1/φ₂ and 1/φ₂², φ₂ the plastic number), all
+/// shifted by the texel's own random `rotation` (Cranley & Patterson 1976), so each texel's
+/// estimate stays unbiased and texels stay independent.
+fn stratified(s: u32, n: u32, rotation: [f32; 5]) -> [f32; 5] {
+    const PLASTIC: f64 = 1.324_717_957_244_746;
+    let k = s as f64;
+    let (a1, a2) = (1.0 / PLASTIC, 1.0 / (PLASTIC * PLASTIC));
+    let frac = |x: f64| (x - x.floor()) as f32;
+    // The direction's lattice is offset by half a period from the light point's, so the two
+    // are not the same points.
+    [
+        frac((k + 0.5) / n as f64 + rotation[0] as f64),
+        frac(k * a1 + rotation[1] as f64),
+        frac(k * a2 + rotation[2] as f64),
+        frac((k + 0.5) * a1 + rotation[3] as f64),
+        frac((k + 0.5) * a2 + rotation[4] as f64),
+    ]
+    .map(|x| x.min(1.0 - f32::EPSILON))
+}
+
 /// Triangles of `object` with what the atlas reads: unindexed positions (scene units),
 /// normals and mesh UVs.
 struct ObjectMesh {
@@ -192,7 +214,7 @@ fn uv_measure(m: &ObjectMesh, mm_per_unit: f64) -> ([f64; 2], f64) {
 
 /// The atlas size for `density` texels per mm (the default capped at
 /// [`super::DEFAULT_MAX_TEXELS`]); an error if it exceeds the memory bound.
-fn atlas_size(mean_mm: [f64; 2], settings: &Settings) -> Result<(usize, usize, f64), String> {
+fn atlas_size(mean_mm: [f64; 2], settings: &Settings) -> Result<(usize, usize, f64), Failure> {
     let (mut w, mut h) = (mean_mm[0], mean_mm[1]);
     let density = match settings.texels_per_mm {
         Some(d) => d,
@@ -206,17 +228,27 @@ fn atlas_size(mean_mm: [f64; 2], settings: &Settings) -> Result<(usize, usize, f
     h *= density;
     let bytes = w * h * super::BYTES_PER_TEXEL as f64;
     if !(bytes <= super::MAX_BYTES as f64) || w > 65536.0 || h > 65536.0 {
-        return Err(format!(
-            "texels_per_mm = {density} makes a {w:.0}×{h:.0} atlas ({:.1} GB while it is made), more than the {} GB a texture-space object may take",
-            bytes / 1e9,
-            super::MAX_BYTES >> 30
-        ));
+        return Err(Failure {
+            problem: format!(
+                "texels_per_mm = {density} makes a {w:.0}×{h:.0} atlas ({:.1} GB while it is made), more than the {} GB a texture-space object may take",
+                bytes / 1e9,
+                super::MAX_BYTES >> 30
+            ),
+            fix: "lower texels_per_mm (4 is the default; the profile's width sets what it needs)",
+        });
     }
     Ok((
         (w.ceil() as usize).max(8),
         (h.ceil() as usize).max(8),
         density,
     ))
+}
+
+/// Why an object's textures cannot be made, and what to do.
+#[derive(Debug)]
+pub struct Failure {
+    pub problem: String,
+    pub fix: &'static str,
 }
 
 /// Makes `object`'s textures with the scene as it is (its texture-space objects not yet
@@ -228,21 +260,26 @@ pub fn build(
     boundary: &Bsdf,
     settings: &Settings,
     seed: u64,
-) -> Result<TextureSpaceMaps, String> {
+) -> Result<TextureSpaceMaps, Failure> {
     let mut times = SetupTimes::default();
     let start = Instant::now();
     let mm = scene.scale_mm_per_unit;
     let mut mesh = object_mesh(scene, object);
     if mesh.triangles.is_empty() {
-        return Err("the object has no triangles".into());
+        return Err(Failure {
+            problem: "the object has no triangles".into(),
+            fix: "give the object a mesh with triangles",
+        });
     }
     let first_triangle = mesh.triangles[0];
     let (mut mean_mm, uv_area) = uv_measure(&mesh, mm);
     let mut own_uvs = None;
+    let mut density = 0.0;
     let mut charts = None;
     let mut atlas = None;
     if uv_area > 1e-8 && mean_mm[0] > 0.0 {
-        let (w, h, _) = atlas_size(mean_mm, settings)?;
+        let (w, h, d) = atlas_size(mean_mm, settings)?;
+        density = d;
         let a = Atlas::rasterize(
             &mesh.positions,
             &mesh.normals,
@@ -263,7 +300,8 @@ pub fn build(
             mesh.uvs = uvs.iter().flatten().copied().collect();
             let measured = uv_measure(&mesh, mm);
             mean_mm = measured.0;
-            let (w, h, _) = atlas_size(mean_mm, settings)?;
+            let (w, h, d) = atlas_size(mean_mm, settings)?;
+            density = d;
             let a = Atlas::rasterize(
                 &mesh.positions,
                 &mesh.normals,
@@ -273,10 +311,13 @@ pub fn build(
                 mm,
             );
             if a.overlapping > 0 {
-                return Err(format!(
-                    "its UVs are not a valid atlas and lucent's own charting folds ({} texels claimed twice)",
-                    a.overlapping
-                ));
+                return Err(Failure {
+                    problem: format!(
+                        "its UVs are not a valid atlas and lucent's own charting folds ({} texels claimed twice)",
+                        a.overlapping
+                    ),
+                    fix: "give the mesh a UV atlas without overlaps (Blender's Smart UV Project, or xatlas), or use method = \"probe\"",
+                });
             }
             let last = *mesh.triangles.last().unwrap();
             let mut table = vec![[Vec2::ZERO; 3]; (last - first_triangle + 1) as usize];
@@ -317,9 +358,11 @@ pub fn build(
                         return Rgb::BLACK;
                     };
                     let mut sampler = Sampler::for_pixel(seed, i as u64);
+                    let rotation: [f32; 5] = std::array::from_fn(|_| sampler.next_1d());
                     let mut sum = Rgb::BLACK;
-                    for _ in 0..samples {
-                        let e = tracer.texel_irradiance(&si, &transmittance, &mut sampler);
+                    for s in 0..samples {
+                        let u = stratified(s, samples, rotation);
+                        let e = tracer.texel_irradiance(&si, &transmittance, u, &mut sampler);
                         if e.is_valid_radiance() {
                             sum += e;
                         }
@@ -349,11 +392,14 @@ pub fn build(
     let weights = [0, 1, 2].map(|c| fits[c].sum.weights.clone());
     let mut exitance = vec![Rgb::BLACK; w * h];
     if settings.blurs() {
-        let mut current = irradiance.clone();
-        let mut done = 0.0;
+        // Each Gaussian from the irradiance directly, the wide ones on coarser levels.
+        let pyramid = crate::texture::pyramid::Pyramid::new(
+            crate::texture::blur::Grid::of(&atlas),
+            irradiance.clone(),
+            variances.last().copied().unwrap_or(0.0),
+        );
         for (k, &v) in variances.iter().enumerate() {
-            current = crate::texture::blur::blur(&atlas, &current, v - done);
-            done = v;
+            let current = pyramid.blur(v);
             let wk = Rgb::new(
                 weights[0][k] as f32,
                 weights[1][k] as f32,
@@ -444,6 +490,7 @@ pub fn build(
         transmittance,
         rays,
         samples_per_texel: samples,
+        effective_texels_per_mm: density,
     })
 }
 

@@ -23,6 +23,7 @@
 //! depth-map term, light that also reaches x along the surface (counted twice where the
 //! object is thin at a silhouette towards the light).
 
+pub mod bench;
 pub mod build;
 
 use crate::color::Rgb;
@@ -110,6 +111,8 @@ pub struct TextureSpaceMaps {
     /// Rays traced while the textures were made.
     pub rays: u64,
     pub samples_per_texel: u32,
+    /// The density the atlas was made at (the default is capped by texel count).
+    pub effective_texels_per_mm: f64,
 }
 
 impl TextureSpaceMaps {

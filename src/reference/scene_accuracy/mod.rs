@@ -16,7 +16,7 @@ use crate::profile::ModelKind;
 use crate::render::{RenderOptions, render};
 use crate::scene::Scene;
 use crate::scene::build::build_scene;
-use crate::scene::desc::{MaterialDesc, SceneDesc};
+use crate::scene::desc::{MaterialDesc, SceneDesc, SubsurfaceMethod};
 use glam::Vec2;
 use indicatif::ProgressBar;
 use std::path::Path;
@@ -26,15 +26,27 @@ use std::path::Path;
 pub struct Method {
     pub model: ModelKind,
     pub single_scattering: bool,
+    /// Probe sampling, or one of the texture-space methods.
+    pub transport: SubsurfaceMethod,
 }
 
 impl Method {
     pub fn name(&self) -> String {
-        let model = self.model.name();
+        let mut name = self.model.name().to_string();
         if self.single_scattering {
-            format!("{model} + single")
-        } else {
-            model.to_string()
+            name += " + single";
+        }
+        if self.transport != SubsurfaceMethod::Probe {
+            name += &format!(" ({})", self.transport.name());
+        }
+        name
+    }
+
+    pub fn probe(model: ModelKind, single_scattering: bool) -> Method {
+        Method {
+            model,
+            single_scattering,
+            transport: SubsurfaceMethod::Probe,
         }
     }
 
@@ -49,16 +61,22 @@ impl Method {
             ModelKind::Burley,
         ] {
             for single_scattering in [false, true] {
-                out.push(Method {
-                    model,
-                    single_scattering,
-                });
+                out.push(Method::probe(model, single_scattering));
             }
         }
-        out.push(Method {
-            model: ModelKind::RandomWalk,
-            single_scattering: false,
-        });
+        // The fast methods of the lecture, with the dipole (their profile is any model's).
+        for transport in [
+            SubsurfaceMethod::TextureSpace,
+            SubsurfaceMethod::DepthMap,
+            SubsurfaceMethod::TextureSpaceDepthMap,
+        ] {
+            out.push(Method {
+                model: ModelKind::Dipole,
+                single_scattering: false,
+                transport,
+            });
+        }
+        out.push(Method::probe(ModelKind::RandomWalk, false));
         out
     }
 }
@@ -100,8 +118,10 @@ pub struct BudgetPoint {
     /// The wall-time budget this point was rendered for, if budgets are times.
     pub budget_seconds: Option<f64>,
     pub spp: u32,
-    /// Wall time of one render at this budget (the mean of the two).
+    /// Wall time to one image at this budget: the set-up plus the mean of the two renders.
     pub seconds: f64,
+    /// Of that, the render's (the camera pass) alone.
+    pub render_seconds: f64,
     pub samples: u64,
     /// Rays traced by one render.
     pub rays: u64,
@@ -114,6 +134,11 @@ pub struct BudgetPoint {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct MethodCurve {
     pub method: String,
+    /// Building the scene for this method: BVH, the probe's reach tables, the texture-space
+    /// methods' atlas, irradiance and blur. Counted in every point's `seconds`.
+    pub setup_seconds: f64,
+    /// The texture-space methods' part of that, by step.
+    pub texture_setup: Option<crate::texture_space::SetupTimes>,
     pub points: Vec<BudgetPoint>,
     /// The bias at the largest budget: the error this method cannot go below.
     pub bias_floor: f64,
@@ -176,11 +201,13 @@ fn variant(
             model,
             single_scattering,
             normalization: n,
+            method: transport,
             ..
         }) = out.materials.get_mut(name)
         {
             *model = method.model;
             *single_scattering = method.single_scattering;
+            *transport = method.transport;
             if let Some(v) = normalization {
                 *n = v;
             }
@@ -244,10 +271,7 @@ pub fn measure(
             "give an object a material with type = \"translucent\"",
         ));
     }
-    let walk = Method {
-        model: ModelKind::RandomWalk,
-        single_scattering: false,
-    };
+    let walk = Method::probe(ModelKind::RandomWalk, false);
     let reference_scene = build_scene(&variant(desc, walk, options.normalization), scene_path)?;
     let mask = object_mask(&reference_scene);
     let regions = regions::classify(&reference_scene, &mask, options.seed);
@@ -296,7 +320,10 @@ pub fn measure(
     let mut skipped = Vec::new();
     let mut difference_images = Vec::new();
     for &method in &options.methods {
-        let scene = match build_scene(&variant(desc, method, options.normalization), scene_path) {
+        let setup_start = std::time::Instant::now();
+        let built = build_scene(&variant(desc, method, options.normalization), scene_path);
+        let setup_seconds = setup_start.elapsed().as_secs_f64();
+        let scene = match built {
             Ok(s) => s,
             Err(e) => {
                 skipped.push((method.name(), e.to_string()));
@@ -342,10 +369,12 @@ pub fn measure(
             let total_sq = masked_sum(&mask, &a.image, &reference, |x, r| (x - r).powi(2));
             let noise_sq = masked_sum(&mask, &a.image, &b.image, |x, y| (x - y).powi(2)) / 2.0;
             let bias_sq = (total_sq - noise_sq - reference_noise_sq).max(0.0);
+            let render_seconds = 0.5 * (a.stats.wall_time + b.stats.wall_time).as_secs_f64();
             points.push(BudgetPoint {
                 budget_seconds,
                 spp,
-                seconds: 0.5 * (a.stats.wall_time + b.stats.wall_time).as_secs_f64(),
+                seconds: setup_seconds + render_seconds,
+                render_seconds,
                 samples: a.stats.samples,
                 rays: a.stats.trace.rays(),
                 error: (total_sq / norm).sqrt(),
@@ -366,8 +395,21 @@ pub fn measure(
             .iter()
             .find(|p| p.error <= 1.25 * bias_floor && p.bias > p.noise)
             .map(|p| p.spp);
+        let texture_setup = scene
+            .texture_space
+            .iter()
+            .flatten()
+            .map(|m| m.times)
+            .reduce(|a, b| crate::texture_space::SetupTimes {
+                atlas: a.atlas + b.atlas,
+                irradiance: a.irradiance + b.irradiance,
+                blur: a.blur + b.blur,
+                depth_map: a.depth_map + b.depth_map,
+            });
         curves.push(MethodCurve {
             method: method.name(),
+            setup_seconds,
+            texture_setup,
             points,
             bias_floor,
             stops_improving_at_spp,

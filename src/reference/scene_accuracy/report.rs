@@ -7,7 +7,8 @@ pub fn to_markdown(r: &AccuracyReport) -> String {
         "# Accuracy against time: {}\n\n{}×{} pixels, {} on translucent objects. Reference: \
          random walk, {} spp in {:.1} s (its own relative noise {:.2}%). Errors are relative \
          RMSE over the object's pixels; bias and noise from two independent renders per \
-         budget. Diffusion profiles normalized: {}.\n\n| method | spp | time (s) | error | bias | noise |\n|---|---:|---:|---:|---:|---:|\n",
+         budget. Diffusion profiles normalized: {}. Time is to one image: the set-up (building the \
+         scene for the method: BVH, reach tables, textures) plus the render.\n\n| method | spp | time (s) | set-up (s) | render (s) | error | bias | noise |\n|---|---:|---:|---:|---:|---:|---:|---:|\n",
         r.scene,
         r.width,
         r.height,
@@ -22,15 +23,33 @@ pub fn to_markdown(r: &AccuracyReport) -> String {
     for c in &r.curves {
         for p in &c.points {
             out += &format!(
-                "| {} | {} | {:.3} | {:.2}% | {:.2}% | {:.2}% |\n",
+                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2}% | {:.2}% | {:.2}% |\n",
                 c.method,
                 p.spp,
                 p.seconds,
+                c.setup_seconds,
+                p.render_seconds,
                 100.0 * p.error,
                 100.0 * p.bias,
                 100.0 * p.noise
             );
         }
+    }
+    let texture: Vec<String> = r
+        .curves
+        .iter()
+        .filter_map(|c| {
+            c.texture_setup.map(|t| {
+                format!(
+                    "- {}: atlas {:.3} s, irradiance {:.3} s, blur {:.3} s, depth map {:.3} s\n",
+                    c.method, t.atlas, t.irradiance, t.blur, t.depth_map
+                )
+            })
+        })
+        .collect();
+    if !texture.is_empty() {
+        out += "\n## Texture-space set-up\n\nThe textures are made once per scene: their noise is the same in both renders of a budget, so it counts as bias.\n\n";
+        out += &texture.concat();
     }
     out += "\n## Bias floors\n\n";
     for c in &r.curves {
