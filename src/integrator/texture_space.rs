@@ -107,41 +107,41 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
     /// next-event estimation; if the light is behind the surface, the ray towards it crosses
     /// the object to the lit side at y, d = |y − x|, and y's irradiance from that light (a
     /// second light sample there, with its visibility) times `tail(d)` = ∫R(√(ρ² + d²))dA
-    /// per channel is what arrives. Zero where the light is in front (diffusion along the
-    /// surface carries that) or the ray leaves through another object.
+    /// per channel is what arrives, with d. Zero where the light is in front (diffusion along
+    /// the surface carries that) or the ray leaves through another object.
     pub fn texel_transmission(
         &mut self,
         si: &SurfaceHit,
         transmittance: &BoundaryTransmittance,
         tail: &dyn Fn(f64) -> [f64; 3],
         sampler: &mut Sampler,
-    ) -> Rgb {
+    ) -> (Rgb, f64) {
         let scene = self.scene;
         let (u_light, u_point, u_far) = (sampler.next_1d(), sampler.next_2d(), sampler.next_2d());
         let Some(distribution) = &scene.light_distribution else {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         };
         let (light, pmf, _) = distribution.sample_discrete(u_light);
         let Some(towards) = scene.lights[light].sample_li(si.p, u_point) else {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         };
         if towards.wi.dot(si.ns) >= 0.0 || towards.wi.dot(si.ng) >= 0.0 {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         }
         let Some(hit) = self.trace(&si.spawn_ray(towards.wi)) else {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         };
         let y = scene.surface(&hit);
         if y.object != si.object {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         }
         let d_mm = (y.p - si.p).length() as f64 * scene.scale_mm_per_unit;
         let Some(ls) = scene.lights[light].sample_li(y.p, u_far) else {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         };
         let cos = ls.wi.dot(y.ns);
         if cos <= 0.0 || ls.wi.dot(y.ng) <= 0.0 || !(ls.pdf > 0.0) {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         }
         let shadow = if ls.distance.is_finite() {
             y.spawn_ray_to(y.p + ls.wi * ls.distance)
@@ -149,15 +149,15 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             y.spawn_ray(ls.wi)
         };
         if !self.unoccluded(&shadow) {
-            return Rgb::BLACK;
+            return (Rgb::BLACK, 0.0);
         }
         let e = ls.li * (transmittance.at(cos) * cos / (ls.pdf * pmf as f32));
         let t = tail(d_mm);
         let out = Rgb::new(e.r * t[0] as f32, e.g * t[1] as f32, e.b * t[2] as f32);
         if out.is_valid_radiance() {
-            out
+            (out, d_mm)
         } else {
-            Rgb::BLACK
+            (Rgb::BLACK, 0.0)
         }
     }
 }

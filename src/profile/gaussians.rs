@@ -127,6 +127,19 @@ impl GaussianSum {
             norm += w * values[i] * values[i];
             total += 2.0 * PI * dr(i) * r * values[i];
         }
+        // The total as one more equation, weighted so that a 1% error in it costs as much as
+        // a 10% error of the density: a sum of Gaussians that must carry the profile's energy
+        // (texture-space diffusion's, whose total is the object's reflectance) keeps it, and
+        // profiles the variances fit well are unchanged.
+        if total > 0.0 && norm > 0.0 {
+            let lambda2 = 100.0 * norm / (total * total);
+            for a in 0..n {
+                atb[a] += lambda2 * total;
+                for b in 0..n {
+                    gram[a * n + b] += lambda2;
+                }
+            }
+        }
         let weights = crate::math::nnls(&gram, &atb);
         let sum = GaussianSum {
             variances_mm2: variances_mm2.to_vec(),

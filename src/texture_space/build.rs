@@ -81,29 +81,21 @@ struct SlabTransmittance {
 impl SlabTransmittance {
     const NODES: usize = 128;
 
-    fn new(c: &[crate::profile::Coefficients; 3], eta: f64) -> SlabTransmittance {
-        let mfp = c
+    fn new(transit: &[Transit; 3], eta: f64) -> SlabTransmittance {
+        let mfp = transit
             .iter()
-            .map(|c| 1.0 / c.sigma_t_prime())
+            .map(|t| 1.0 / t.bulk.sigma_t_prime())
             .fold(f64::INFINITY, f64::min);
-        let length = c.iter().map(|c| 1.0 / c.sigma_tr()).fold(0.0, f64::max);
+        let length = transit
+            .iter()
+            .map(|t| 1.0 / t.bulk.sigma_tr())
+            .fold(0.0, f64::max);
         let log_d = [(0.01 * mfp).ln(), (30.0 * length.max(mfp)).ln()];
         let log_t = (0..Self::NODES)
             .map(|k| {
                 let d =
                     (log_d[0] + (log_d[1] - log_d[0]) * k as f64 / (Self::NODES - 1) as f64).exp();
-                [0, 1, 2].map(|ch| {
-                    crate::profile::multipole::Multipole::new(
-                        &c[ch],
-                        d,
-                        eta,
-                        eta,
-                        crate::profile::boundary::FdrMethod::EganHilgeman,
-                    )
-                    .total_transmittance()
-                    .max(1e-300)
-                    .ln()
-                })
+                [0, 1, 2].map(|ch| transit[ch].total_transmittance(d, eta).max(1e-300).ln())
             })
             .collect();
         SlabTransmittance { log_d, log_t }
@@ -148,6 +140,91 @@ fn stratified(s: u32, n: u32, rotation: [f32; 5]) -> [f32; 5] {
         frac((k + 0.5) * a2 + rotation[4] as f64),
     ]
     .map(|x| x.min(1.0 - f32::EPSILON))
+}
+
+/// A profile that is a sum of Gaussians on shared variances already (the six-Gaussian skin
+/// fit of d'Eon & Luebke, model = "gaussians"): used as it is, with no fit error.
+fn own_gaussians(
+    profile: &crate::profile::Profile,
+) -> Option<[crate::profile::gaussians::GaussianFit; 3]> {
+    let sum = |c: usize| match &profile.channels[c].model {
+        crate::profile::Model::Gaussians(g) => Some(g.clone()),
+        _ => None,
+    };
+    let sums = [sum(0)?, sum(1)?, sum(2)?];
+    if sums
+        .iter()
+        .any(|g| g.variances_mm2 != sums[0].variances_mm2)
+    {
+        return None;
+    }
+    Some(sums.map(|sum| crate::profile::gaussians::GaussianFit {
+        sum,
+        relative_error: 0.0,
+        total_error: 0.0,
+    }))
+}
+
+/// What light crossing a thin part of the object crosses, per channel: the bulk medium over
+/// the path's length, and for a layer stack its coats (every layer but the thickest, which is
+/// the bulk: a coat of paint, an epidermis) on both sides of it, where the light enters and
+/// where it leaves.
+#[derive(Clone, Debug)]
+struct Transit {
+    coats: Vec<(crate::profile::Coefficients, f64)>,
+    bulk: crate::profile::Coefficients,
+}
+
+impl Transit {
+    fn of(ss: &crate::bssrdf::Subsurface) -> Option<[Transit; 3]> {
+        if let Some(c) = ss.medium_per_mm {
+            return Some(c.map(|bulk| Transit {
+                coats: Vec::new(),
+                bulk,
+            }));
+        }
+        let one = |c: usize| match &ss.profile.channels[c].model {
+            crate::profile::Model::Layered(m) => {
+                let bulk = m
+                    .layers
+                    .iter()
+                    .enumerate()
+                    .max_by(|a, b| a.1.thickness_mm.total_cmp(&b.1.thickness_mm))?
+                    .0;
+                Some(Transit {
+                    coats: m.layers[..bulk]
+                        .iter()
+                        .map(|l| (l.coefficients, l.thickness_mm))
+                        .collect(),
+                    bulk: m.layers[bulk].coefficients,
+                })
+            }
+            _ => None,
+        };
+        Some([one(0)?, one(1)?, one(2)?])
+    }
+
+    /// Total transmittance of coats, bulk of `d_mm`, coats in reverse: each slab's multipole
+    /// totals (the boundary's index outside, matched inside), combined by adding layers at
+    /// zero frequency, T₁₂ = T₁T₂/(1 − R₁R₂), R₁₂ = R₁ + T₁²R₂/(1 − R₁R₂) (Donner & Jensen
+    /// 2005, eqs. 15-16).
+    fn total_transmittance(&self, d_mm: f64, eta: f64) -> f64 {
+        let fdr = crate::profile::boundary::FdrMethod::EganHilgeman;
+        let mut slabs: Vec<(crate::profile::Coefficients, f64)> = self.coats.clone();
+        slabs.push((self.bulk, d_mm));
+        slabs.extend(self.coats.iter().rev().copied());
+        let last = slabs.len() - 1;
+        let (mut r, mut t) = (0.0, 1.0);
+        for (i, (c, thickness)) in slabs.iter().enumerate() {
+            let above = if i == 0 { eta } else { 1.0 };
+            let below = if i == last { eta } else { 1.0 };
+            let m = crate::profile::multipole::Multipole::new(c, *thickness, above, below, fdr);
+            let (r2, t2) = (m.total_reflectance(), m.total_transmittance());
+            let denominator = 1.0 - r * r2;
+            (r, t) = (r + t * t * r2 / denominator, t * t2 / denominator);
+        }
+        t
+    }
 }
 
 /// Triangles of `object` with what the atlas reads: unindexed positions (scene units),
@@ -380,14 +457,16 @@ pub fn build(
     // The profile's Gaussians on shared variances (one blur each for all channels).
     let start = Instant::now();
     let ch = &ss.profile.channels;
-    let fits = GaussianSum::fit_shared(
-        [&ch[0].table, &ch[1].table, &ch[2].table],
-        [
-            ch[0].reflectance_scale,
-            ch[1].reflectance_scale,
-            ch[2].reflectance_scale,
-        ],
-    );
+    let fits = own_gaussians(&ss.profile).unwrap_or_else(|| {
+        GaussianSum::fit_shared(
+            [&ch[0].table, &ch[1].table, &ch[2].table],
+            [
+                ch[0].reflectance_scale,
+                ch[1].reflectance_scale,
+                ch[2].reflectance_scale,
+            ],
+        )
+    });
     let variances = fits[0].sum.variances_mm2.clone();
     let weights = [0, 1, 2].map(|c| fits[c].sum.weights.clone());
     let mut exitance = vec![Rgb::BLACK; w * h];
@@ -421,13 +500,11 @@ pub fn build(
 
     if settings.depth_map() {
         let start = Instant::now();
-        let slab = ss
-            .medium_per_mm
-            .map(|c| SlabTransmittance::new(&c, ss.eta as f64));
+        let slab = Transit::of(ss).map(|t| SlabTransmittance::new(&t, ss.eta as f64));
         let tail = |d_mm: f64| -> [f64; 3] {
             match &slab {
                 Some(s) => s.at(d_mm),
-                // A layer stack: the reflectance profile's Gaussians at distance √(ρ² + d²)
+                // No medium to cross (a Gaussian-sum profile): its Gaussians at √(ρ² + d²)
                 // integrated over the lateral offset ρ, Σₖ wₖe^{−d²/2vₖ} (d'Eon et al.'s
                 // modified translucent shadow maps read their Gaussians this way).
                 None => [0, 1, 2].map(|c| {
@@ -439,10 +516,12 @@ pub fn build(
                 }),
             }
         };
-        let rows: Vec<(Vec<Rgb>, u64)> = (0..h)
+        // Per row: the texels' transmitted light, the rays, and Σ luminance·d, Σ luminance.
+        let rows: Vec<(Vec<Rgb>, u64, f64, f64)> = (0..h)
             .into_par_iter()
             .map(|y| {
                 let mut tracer = PathTracer::new(scene);
+                let (mut ld, mut l) = (0.0, 0.0);
                 let row = (0..w)
                     .map(|x| {
                         let i = y * w + x;
@@ -452,17 +531,33 @@ pub fn build(
                         let mut sampler = Sampler::for_pixel(seed ^ 0xd3e7, i as u64);
                         let mut sum = Rgb::BLACK;
                         for _ in 0..samples {
-                            sum +=
+                            let (t, d) =
                                 tracer.texel_transmission(&si, &transmittance, &tail, &mut sampler);
+                            sum += t;
+                            ld += t.luminance() as f64 * d;
+                            l += t.luminance() as f64;
                         }
                         sum / samples as f32
                     })
                     .collect();
-                (row, tracer.stats.rays())
+                (row, tracer.stats.rays(), ld, l)
             })
             .collect();
         rays += rows.iter().map(|r| r.1).sum::<u64>();
-        for (m, t) in exitance.iter_mut().zip(rows.into_iter().flat_map(|r| r.0)) {
+        let (ld, l) = rows.iter().fold((0.0, 0.0), |(a, b), r| (a + r.2, b + r.3));
+        let transmitted: Vec<Rgb> = rows.into_iter().flat_map(|r| r.0).collect();
+        // Light through a slab of thickness d spreads sideways over about d (the diffusion
+        // Green's function's lateral deviation through a slab is of that order): the term is
+        // blurred by a Gaussian of σ = d̄/2, d̄ the luminance-weighted mean thickness crossed,
+        // which also averages the per-texel estimates' noise.
+        let mean_d = if l > 0.0 { ld / l } else { 0.0 };
+        let transmitted = crate::texture::pyramid::Pyramid::new(
+            crate::texture::blur::Grid::of(&atlas),
+            transmitted,
+            0.25 * mean_d * mean_d,
+        )
+        .blur(0.25 * mean_d * mean_d);
+        for (m, t) in exitance.iter_mut().zip(transmitted) {
             *m += t;
         }
         times.depth_map = start.elapsed().as_secs_f64();
@@ -554,10 +649,34 @@ mod tests {
     }
 
     #[test]
+    fn a_coated_slab_transmits_less_than_its_bulk() {
+        // Adding a dense white coat on both sides lowers the transmittance. (Not monotonically
+        // in the coat's thickness: a multipole of 1.5 mean free paths loses 22% of the light
+        // that diffusion cannot follow, a thicker one less.)
+        let bulk = crate::profile::Coefficients::from_reduced(0.01, 0.5, 0.0, 1.5);
+        let paint = crate::profile::Coefficients::from_reduced(0.004, 30.0, 0.0, 1.5);
+        let t = |coats: Vec<(crate::profile::Coefficients, f64)>| {
+            Transit { coats, bulk }.total_transmittance(10.0, 1.5)
+        };
+        let bare = t(Vec::new());
+        assert!(
+            t(vec![(paint, 0.05)]) < 0.8 * bare,
+            "{} vs {bare}",
+            t(vec![(paint, 0.05)])
+        );
+    }
+
+    #[test]
     fn the_slab_table_interpolates_the_multipole_within_two_thousandths() {
         let c =
             [0.01, 0.1, 0.5].map(|a| crate::profile::Coefficients::from_reduced(a, 2.0, 0.0, 1.3));
-        let table = SlabTransmittance::new(&c, 1.3);
+        let table = SlabTransmittance::new(
+            &c.map(|bulk| Transit {
+                coats: Vec::new(),
+                bulk,
+            }),
+            1.3,
+        );
         for d in [0.07, 0.55, 1.3, 4.1] {
             for ch in 0..3 {
                 let direct = crate::profile::multipole::Multipole::new(
