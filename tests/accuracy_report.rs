@@ -56,6 +56,8 @@ fn scene_accuracy_report_measures_real_renders_and_the_walk_converges() {
         "dipole",
         "--model",
         "random-walk",
+        "--method",
+        "probe",
     ]);
     let out_dir = dir.path().join("report");
     assert!(stdout.contains("| dipole | 1 |"), "{stdout}");
@@ -135,6 +137,8 @@ fn time_budgets_give_each_method_its_own_sample_counts() {
         "dipole",
         "--model",
         "random-walk",
+        "--method",
+        "probe",
     ]);
     let spp = |method: &str, i: usize| {
         let c = report["curves"]
@@ -159,4 +163,58 @@ fn time_budgets_give_each_method_its_own_sample_counts() {
             "{method}: {a} then {b} spp"
         );
     }
+}
+
+#[test]
+fn texture_space_rows_report_their_set_up_apart_from_the_render() {
+    // The texture-space methods are rows of the same report; their set-up (atlas, irradiance,
+    // blur, depth map) is timed apart and counted in each point's time to an image.
+    let (dir, _, report) = run_accuracy(&[
+        "--reference-spp",
+        "64",
+        "--budgets",
+        "1,4",
+        "--model",
+        "dipole",
+        "--model",
+        "random-walk",
+        "--method",
+        "texture-space",
+        "--method",
+        "texture-space+depth-map",
+        "--method",
+        "probe",
+    ]);
+    let curves = report["curves"].as_array().unwrap();
+    let names: Vec<&str> = curves
+        .iter()
+        .map(|c| c["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "dipole",
+            "dipole + single",
+            "dipole (texture-space)",
+            "dipole (texture-space+depth-map)",
+            "random-walk"
+        ]
+    );
+    for c in &curves[2..4] {
+        let setup = c["setup_seconds"].as_f64().unwrap();
+        let t = &c["texture_setup"];
+        let parts = ["atlas", "irradiance", "blur", "depth_map"].map(|k| t[k].as_f64().unwrap());
+        assert!(parts[1] > 0.0 && parts[2] > 0.0, "{t}");
+        assert!(parts.iter().sum::<f64>() <= setup, "{t} within {setup}");
+        for p in c["points"].as_array().unwrap() {
+            let (total, render) = (
+                p["seconds"].as_f64().unwrap(),
+                p["render_seconds"].as_f64().unwrap(),
+            );
+            assert!((total - setup - render).abs() < 1e-9, "{p}");
+        }
+    }
+    assert!(curves[3]["texture_setup"]["depth_map"].as_f64().unwrap() > 0.0);
+    let markdown = std::fs::read_to_string(dir.path().join("report/accuracy.md")).unwrap();
+    assert!(markdown.contains("## Texture-space set-up"), "{markdown}");
 }

@@ -109,12 +109,16 @@ pub(super) struct Continuation {
 pub(super) enum Entry {
     /// The boundary reflected it: continue outside.
     Reflected(Continuation),
-    /// It went in along `inside`; `frame` has the outward normal at the entry.
-    Entered {
-        frame: Frame,
-        flipped: bool,
-        inside: Vec3,
-    },
+    /// It went in.
+    Entered(Entered),
+}
+
+/// A path that went into a translucent object: along `inside`, `frame` has the outward normal
+/// at the entry, `flipped` whether that is the mesh's normal turned.
+pub(super) struct Entered {
+    pub(super) frame: Frame,
+    pub(super) flipped: bool,
+    pub(super) inside: Vec3,
 }
 
 /// The boundary of a translucent object, met from outside. The outside is where the path came
@@ -150,11 +154,11 @@ pub(super) fn enter(
             eta_scale: 1.0,
         }));
     }
-    Some(Entry::Entered {
+    Some(Entry::Entered(Entered {
         frame,
         flipped,
         inside: dir,
-    })
+    }))
 }
 
 impl<'a, O: RayObserver> PathTracer<'a, O> {
@@ -319,24 +323,23 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             let material = &scene.materials[object.material as usize];
             let bsdf = material.bsdf_at(si.uv);
             let Some(next) = (match (&material.subsurface, &material.volume) {
-                (Some(ss), _) if ss.texture_space.is_some() => self.scatter_texture_space(
-                    &si,
-                    -ray.dir,
-                    bsdf.as_deref(),
-                    ss,
-                    &mut beta,
-                    &mut l,
-                    sampler,
-                ),
-                (Some(ss), _) => self.scatter_translucent(
-                    &si,
-                    -ray.dir,
-                    bsdf.as_deref(),
-                    ss,
-                    &mut beta,
-                    &mut l,
-                    sampler,
-                ),
+                (Some(ss), _) => {
+                    let scatter = if ss.texture_space.is_some() {
+                        Self::scatter_texture_space
+                    } else {
+                        Self::scatter_translucent
+                    };
+                    scatter(
+                        self,
+                        &si,
+                        -ray.dir,
+                        bsdf.as_deref(),
+                        ss,
+                        &mut beta,
+                        &mut l,
+                        sampler,
+                    )
+                }
                 (None, Some(volume)) => self.scatter_volume(
                     &si,
                     -ray.dir,

@@ -99,13 +99,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         sampler: &mut Sampler,
     ) -> Option<Continuation> {
         let boundary = boundary?;
-        let (frame, flipped, inside) = match enter(si, wo_world, boundary, beta, sampler, false)? {
+        let Entered {
+            frame,
+            flipped,
+            inside,
+        } = match enter(si, wo_world, boundary, beta, sampler, false)? {
             Entry::Reflected(c) => return Some(c),
-            Entry::Entered {
-                frame,
-                flipped,
-                inside,
-            } => (frame, flipped, inside),
+            Entry::Entered(e) => e,
         };
         let outward = |n: Vec3| if flipped { -n } else { n };
 

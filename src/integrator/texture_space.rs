@@ -32,13 +32,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         sampler: &mut Sampler,
     ) -> Option<Continuation> {
         let boundary = boundary?;
-        let (frame, flipped, inside) = match enter(si, wo_world, boundary, beta, sampler, false)? {
+        let Entered {
+            frame,
+            flipped,
+            inside,
+        } = match enter(si, wo_world, boundary, beta, sampler, false)? {
             Entry::Reflected(c) => return Some(c),
-            Entry::Entered {
-                frame,
-                flipped,
-                inside,
-            } => (frame, flipped, inside),
+            Entry::Entered(e) => e,
         };
         let far_hit = self.trace(&si.spawn_ray(inside));
         let local = crate::bssrdf::Local::Uniform;

@@ -43,11 +43,11 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 eta_scale: 1.0,
             });
         }
-        let (flipped, inside) = match enter(si, wo_world, boundary, beta, sampler, true)? {
+        let Entered {
+            flipped, inside, ..
+        } = match enter(si, wo_world, boundary, beta, sampler, true)? {
             Entry::Reflected(c) => return Some(c),
-            Entry::Entered {
-                flipped, inside, ..
-            } => (flipped, inside),
+            Entry::Entered(e) => e,
         };
         let outward = |n: Vec3| if flipped { -n } else { n };
         let mm = volume.scale_mm_per_unit;

@@ -134,6 +134,21 @@ impl Atlas {
         }
     }
 
+    /// The unit quad scaled to `side_mm` as an `n` × `n` atlas (stretch side/n both ways): the
+    /// blur tests' domain.
+    #[cfg(test)]
+    pub fn square(n: usize, side_mm: f64) -> Atlas {
+        let m = crate::geometry::Mesh::quad();
+        Atlas::rasterize(
+            &m.positions,
+            &m.normals,
+            &m.uvs,
+            &m.indices,
+            (n, n),
+            side_mm,
+        )
+    }
+
     pub fn covered(&self) -> usize {
         self.texels.iter().filter(|t| t.is_some()).count()
     }

@@ -147,17 +147,8 @@ mod tests {
     use super::*;
     use crate::geometry::Mesh;
 
-    /// A square of `side_mm` as a `n` × `n` atlas: stretch side/n in both directions.
     fn square(n: usize, side_mm: f64) -> Atlas {
-        let m = Mesh::quad();
-        Atlas::rasterize(
-            &m.positions,
-            &m.normals,
-            &m.uvs,
-            &m.indices,
-            (n, n),
-            side_mm,
-        )
+        Atlas::square(n, side_mm)
     }
 
     #[test]
@@ -240,20 +231,13 @@ mod tests {
         let scale = direct.iter().map(|v| v.r).fold(0.0f32, f32::max);
         assert!(worst < 2e-3 * scale, "{worst} of {scale}");
     }
-}
-
-#[cfg(test)]
-mod energy {
-    use super::*;
-    use crate::geometry::Mesh;
 
     #[test]
     fn a_blur_conserves_the_textures_energy_away_from_borders() {
         // Σ texels × texel area before and after, for an image that is zero within 4σ of the
         // borders (where renormalization over covered texels changes the weights): 1e-4.
-        let m = Mesh::quad();
         let (n, side) = (160usize, 40.0);
-        let atlas = Atlas::rasterize(&m.positions, &m.normals, &m.uvs, &m.indices, (n, n), side);
+        let atlas = Atlas::square(n, side);
         let image: Vec<Rgb> = (0..n * n)
             .map(|i| {
                 let (x, y) = (i % n, i / n);

@@ -180,19 +180,10 @@ fn upsample(fine: &Grid, coarse_grid: &Grid, coarse: &[Rgb], level: usize) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Mesh;
     use crate::texture::atlas::Atlas;
 
     fn square(n: usize, side_mm: f64) -> Grid {
-        let m = Mesh::quad();
-        Grid::of(&Atlas::rasterize(
-            &m.positions,
-            &m.normals,
-            &m.uvs,
-            &m.indices,
-            (n, n),
-            side_mm,
-        ))
+        Grid::of(&Atlas::square(n, side_mm))
     }
 
     #[test]

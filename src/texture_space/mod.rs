@@ -23,8 +23,11 @@
 //! depth-map term, light that also reaches x along the surface (counted twice where the
 //! object is thin at a silhouette towards the light).
 
+mod atlas;
 pub mod bench;
+mod boundary;
 pub mod build;
+mod transit;
 
 use crate::color::Rgb;
 use crate::scene::desc::SubsurfaceMethod;
