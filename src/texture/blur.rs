@@ -142,6 +142,26 @@ pub fn blur_chain(atlas: &Atlas, image: &[Rgb], variances_mm2: &[f64]) -> Vec<Ve
     out
 }
 
+/// The sum of the red channel of an `n` × `n` image and its second moments (mm²) along u and
+/// v about texel (`c`, `c`), texels `step_mm` apart: what a blurred point source is checked by.
+#[cfg(test)]
+pub(super) fn moments(image: &[Rgb], n: usize, c: usize, step_mm: f64) -> (f64, f64, f64) {
+    let (mut total, mut m2u, mut m2v) = (0.0, 0.0, 0.0);
+    for y in 0..n {
+        for x in 0..n {
+            let v = image[y * n + x].r as f64;
+            let (du, dv) = (
+                (x as f64 - c as f64) * step_mm,
+                (y as f64 - c as f64) * step_mm,
+            );
+            total += v;
+            m2u += v * du * du;
+            m2v += v * dv * dv;
+        }
+    }
+    (total, m2u, m2v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -164,17 +184,7 @@ mod tests {
         // The blur is normalized per texel: a delta spreads as weights/Σweights, so the sum
         // over the blurred image is the centre texel's share of each tap, 1 in total.
         let out = blur(&atlas, &image, 1.0);
-        let step = side / n as f64;
-        let (mut total, mut m2u, mut m2v) = (0.0, 0.0, 0.0);
-        for y in 0..n {
-            for x in 0..n {
-                let v = out[y * n + x].r as f64;
-                let (du, dv) = ((x as f64 - c as f64) * step, (y as f64 - c as f64) * step);
-                total += v;
-                m2u += v * du * du;
-                m2v += v * dv * dv;
-            }
-        }
+        let (total, m2u, m2v) = moments(&out, n, c, side / n as f64);
         assert!((total - 1.0).abs() < 1e-3, "{total}");
         assert!(
             (m2u / total - 1.0).abs() < 2e-3 && (m2v / total - 1.0).abs() < 2e-3,

@@ -199,17 +199,7 @@ mod tests {
         let pyramid = Pyramid::new(grid, image, 9.0);
         assert!(pyramid.grids.len() >= 3, "{}", pyramid.grids.len());
         let out = pyramid.blur(9.0);
-        let step = side / n as f64;
-        let (mut total, mut m2u, mut m2v) = (0.0, 0.0, 0.0);
-        for y in 0..n {
-            for x in 0..n {
-                let v = out[y * n + x].r as f64;
-                let (du, dv) = ((x as f64 - c as f64) * step, (y as f64 - c as f64) * step);
-                total += v;
-                m2u += v * du * du;
-                m2v += v * dv * dv;
-            }
-        }
+        let (total, m2u, m2v) = crate::texture::blur::moments(&out, n, c, side / n as f64);
         assert!((total - 1.0).abs() < 1e-3, "{total}");
         assert!(
             (m2u / total / 9.0 - 1.0).abs() < 0.02 && (m2v / total / 9.0 - 1.0).abs() < 0.02,
