@@ -17,19 +17,7 @@ sigma_s_prime = [2.0, 2.0, 2.0]"#;
 
 fn patch_scene(ior: f32, method: &str, extra: &str) -> String {
     format!(
-        r#"
-scale_mm_per_unit = 10.0
-[camera]
-position = [0.0, 4.0, 0.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 0.0, -1.0]
-fov_deg = 10.0
-[film]
-width = 16
-height = 16
-spp = 16
-[integrator]
-max_depth = 4
+        r#"{}
 [materials.patch]
 type = "translucent"
 {MEDIUM}
@@ -46,7 +34,8 @@ scale = 20.0
 [[lights]]
 type = "environment"
 radiance = [1.0, 1.0, 1.0]
-"#
+"#,
+        common::looking_down(10.0, 16, 16)
     )
 }
 

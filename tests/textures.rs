@@ -40,19 +40,7 @@ fn checkerboard(name: &str, even: [f32; 3], odd: [f32; 3], squares: f32) -> Stri
 
 fn floor_scene(albedo: &str, textures: &str, spp: u32) -> String {
     format!(
-        r#"
-scale_mm_per_unit = 10.0
-[camera]
-position = [0.0, 4.0, 0.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 0.0, -1.0]
-fov_deg = 40.0
-[film]
-width = 64
-height = 64
-spp = {spp}
-[integrator]
-max_depth = 4
+        r#"{}
 {textures}
 [materials.floor]
 type = "lambert"
@@ -64,7 +52,8 @@ scale = 4.0
 [[lights]]
 type = "environment"
 radiance = [1.5, 1.5, 1.5]
-"#
+"#,
+        common::looking_down(40.0, 64, spp)
     )
 }
 

@@ -220,3 +220,24 @@ pub fn lucent_in(cwd: &Path, args: &[&str], limit: std::time::Duration) -> Run {
     }
     finish(child)
 }
+
+/// A scene file's opening: 10 mm per unit, a camera 4 units above the origin looking straight
+/// down (image up along −z), a square film of `size` pixels, paths of at most 4 events.
+pub fn looking_down(fov_deg: f32, size: u32, spp: u32) -> String {
+    format!(
+        r#"
+scale_mm_per_unit = 10.0
+[camera]
+position = [0.0, 4.0, 0.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov_deg = {fov_deg:?}
+[film]
+width = {size}
+height = {size}
+spp = {spp}
+[integrator]
+max_depth = 4
+"#
+    )
+}
