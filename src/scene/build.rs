@@ -517,7 +517,7 @@ fn build_texture_space(scene: &mut Scene, scene_path: &Path) -> Result<()> {
         let worst_fit = maps.fit_error.iter().copied().fold(0.0, f64::max);
         let worst_total = maps.total_error.iter().map(|e| e.abs()).fold(0.0, f64::max);
         scene.stats.notes.push(format!(
-            "object `{}`: {} built: {}×{} atlas ({} texels covered{}), {} irradiance samples per texel, {} Gaussians (profile fit {:.2}%, totals within {:.2}%), {:.1} MB, set-up {:.2} s (atlas {:.2}, irradiance {:.2}, blur {:.2}, depth map {:.2})",
+            "object `{}`: {} built: {}×{} atlas ({} texels covered{}), {} irradiance samples per texel, {} Gaussians (profile fit {:.2}%, totals within {:.2}%), {:.1} MB, set-up {:.2} s (atlas {:.2}, irradiance {:.2}, blur {:.2}, depth map {:.2}; {} rays)",
             object.name,
             settings.method.name(),
             maps.width,
@@ -534,6 +534,7 @@ fn build_texture_space(scene: &mut Scene, scene_path: &Path) -> Result<()> {
             maps.times.irradiance,
             maps.times.blur,
             maps.times.depth_map,
+            maps.rays,
         ));
         built[o] = Some(std::sync::Arc::new(maps));
     }

@@ -3,10 +3,10 @@
 //! v mm² runs in u, then in v; at each texel its taps are spaced by that texel's stretch, so
 //! the kernel has the same width in millimetres wherever the atlas is stretched. Only texels a
 //! triangle covers take part, and the weights are renormalized over them, so gutters never pull
-//! black in. Gaussians compose by adding variances, so a sum of Gaussians is built from one
-//! blur after another by the variance differences (their section 14.4.2). Seams are not
-//! crossed: light diffuses along each chart up to its edge (texels beyond a seam are
-//! elsewhere in the atlas).
+//! black in. Gaussians compose by adding variances (their section 14.4.2); texture-space
+//! diffusion blurs each Gaussian of a profile from the irradiance directly, the wide ones on
+//! coarser levels (`super::pyramid`). Seams are not crossed unless the atlas wraps: light
+//! diffuses along each chart up to its edge (texels beyond a seam are elsewhere in the atlas).
 
 use super::atlas::Atlas;
 use crate::color::Rgb;
@@ -128,20 +128,6 @@ fn pass(grid: &Grid, image: &[Rgb], variance_mm2: f64, axis: usize) -> Vec<Rgb> 
     out
 }
 
-/// The blurs of `image` by each of `variances_mm2` (ascending), each made from the previous by
-/// the variance difference.
-pub fn blur_chain(atlas: &Atlas, image: &[Rgb], variances_mm2: &[f64]) -> Vec<Vec<Rgb>> {
-    let mut out = Vec::with_capacity(variances_mm2.len());
-    let (mut current, mut done) = (image.to_vec(), 0.0);
-    for &v in variances_mm2 {
-        assert!(v >= done, "variances must ascend");
-        current = blur(atlas, &current, v - done);
-        done = v;
-        out.push(current.clone());
-    }
-    out
-}
-
 /// The sum of the red channel of an `n` × `n` image and its second moments (mm²) along u and
 /// v about texel (`c`, `c`), texels `step_mm` apart: what a blurred point source is checked by.
 #[cfg(test)]
@@ -229,13 +215,14 @@ mod tests {
                 }
             })
             .collect();
-        let chain = blur_chain(&atlas, &image, &[0.5, 2.0]);
+        // A blur of 0.5 mm² then one of the 1.5 mm² difference, against one of 2 mm².
+        let chained = blur(&atlas, &blur(&atlas, &image, 0.5), 1.5);
         let direct = blur(&atlas, &image, 2.0);
         // Away from the edges (where truncation to covered texels differs) they agree.
         let mut worst = 0.0f32;
         for y in 24..72 {
             for x in 24..72 {
-                worst = worst.max((chain[1][y * n + x].r - direct[y * n + x].r).abs());
+                worst = worst.max((chained[y * n + x].r - direct[y * n + x].r).abs());
             }
         }
         let scale = direct.iter().map(|v| v.r).fold(0.0f32, f32::max);
