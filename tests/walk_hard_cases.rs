@@ -282,3 +282,47 @@ fn a_walk_whose_free_paths_f32_cannot_hold_is_warned_about() {
     assert_eq!(warned.len(), 1, "{warned:?}");
     assert!(warned[0].contains("material `m`") && warned[0].contains("ulps"));
 }
+
+#[test]
+fn clearance_balls_change_no_bit_of_a_walk() {
+    // A walk step inside a ball that no surface enters is taken without a ray; the decisions
+    // are those tracing would make, so the image is the same to the bit. Marble in a sphere of
+    // radius 8 mm, some 20 free paths: most steps are far from its surface.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |clearance: bool| {
+        let text = format!(
+            "{HEAD_ON}walk_clearance = {clearance}
+[materials.marble]
+type = \"translucent\"
+model = \"random-walk\"
+sigma_a = [0.002, 0.004, 0.007]
+sigma_s_prime = [2.2, 2.6, 3.0]
+[[objects]]
+shape = \"sphere\"
+material = \"marble\"
+scale = 8.0
+[[lights]]
+type = \"environment\"
+radiance = [1.0, 1.0, 1.0]
+"
+        );
+        scene_from(dir.path(), &text)
+    };
+    let with = render_stats(&scene(true), 4, 5);
+    let without = render_stats(&scene(false), 4, 5);
+    let (a, b) = (&with.stats.trace, &without.stats.trace);
+    assert_eq!(a.walk_steps, b.walk_steps);
+    assert!(
+        a.untraced_steps * 2 > a.walk_steps && b.untraced_steps == 0,
+        "untraced steps: {} of {} with balls, {} without",
+        a.untraced_steps,
+        a.walk_steps,
+        b.untraced_steps
+    );
+    assert!(a.closest_rays * 2 < b.closest_rays);
+    for (p, q) in with.image.pixels.iter().zip(&without.image.pixels) {
+        for c in 0..3 {
+            assert_eq!(p[c].to_bits(), q[c].to_bits(), "pixel {p:?} against {q:?}");
+        }
+    }
+}

@@ -5,6 +5,7 @@
 //! shared edge then produces.
 
 mod build;
+mod clearance;
 
 use glam::{Vec3, Vec3A};
 use obvhs::{

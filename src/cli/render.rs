@@ -188,8 +188,12 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
 
     let walks = if s.trace.walk_steps > 0 {
         format!(
-            ", {} walk steps ({} walks escaped a mesh, {} cut at the step bound)",
-            s.trace.walk_steps, s.trace.walks_escaped, s.trace.walks_cut
+            ", {} walk steps ({} without a ray, {} clearance queries; {} walks escaped a mesh, {} cut at the step bound)",
+            s.trace.walk_steps,
+            s.trace.untraced_steps,
+            s.trace.clearance_queries,
+            s.trace.walks_escaped,
+            s.trace.walks_cut
         )
     } else {
         String::new()

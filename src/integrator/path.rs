@@ -37,6 +37,10 @@ pub struct TraceStats {
     /// Walks that found no wall ahead: rounding put them outside an open or self-touching
     /// mesh. They are ended (their light is lost), and counted so that a render can say so.
     pub walks_escaped: u64,
+    /// Clearance queries of random walks (distance to the nearest surface).
+    pub clearance_queries: u64,
+    /// Walk steps taken inside a clearance ball, with no ray.
+    pub untraced_steps: u64,
 }
 
 impl TraceStats {
@@ -52,6 +56,8 @@ impl TraceStats {
         self.walk_steps += o.walk_steps;
         self.walks_cut += o.walks_cut;
         self.walks_escaped += o.walks_escaped;
+        self.clearance_queries += o.clearance_queries;
+        self.untraced_steps += o.untraced_steps;
     }
 }
 
@@ -182,6 +188,21 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         self.stats.closest_rays += 1;
         self.observer.closest(ray);
         self.scene.intersect_skipping(ray, skip)
+    }
+
+    /// A ball around `p` that no surface enters, of radius at least `min_useful` (else None)
+    /// and at most `max_useful` (see `Accel::clearance`).
+    pub(super) fn clearance(
+        &mut self,
+        p: Vec3,
+        min_useful: f32,
+        max_useful: f32,
+    ) -> Option<(Vec3, f32)> {
+        self.stats.clearance_queries += 1;
+        self.scene
+            .accel
+            .clearance(p, min_useful, max_useful)
+            .map(|r| (p, r))
     }
 
     /// The BSDF at `hit` if its material is textured (None otherwise: the caller's BSDF holds).

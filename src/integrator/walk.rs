@@ -9,6 +9,11 @@ use crate::math::{Frame, Sampler};
 use crate::scene::SurfaceHit;
 use glam::Vec3;
 
+/// The narrowest clearance ball a walk uses, and the widest it asks for, in free paths of its
+/// hero channel.
+const BALL_MIN_FREE_PATHS: f32 = 2.0;
+const BALL_MAX_FREE_PATHS: f32 = 8.0;
+
 impl<'a, O: RayObserver> PathTracer<'a, O> {
     /// The brute-force reference: a volumetric random walk inside the object. One hero
     /// channel, chosen per walk, draws every free path; each channel c is then weighted by the
@@ -90,84 +95,129 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // neighbouring facet's plane).
         let mut retry_from = Some(si.offset_origin(dir));
         let mut steps = 0u64;
+        // A ball around an earlier scattering point that no surface enters (centre, radius in
+        // scene units): a free flight that starts and ends inside it meets no wall, so it
+        // needs no ray (a segment between two points of a ball lies in it). Deep inside a
+        // medium most steps are such; the walk makes exactly the decisions it would make by
+        // tracing every step.
+        let mut ball: Option<(Vec3, f32)> = None;
+        // An upper bound on the current origin's clearance (scene units): a traced step that
+        // scattered short of the wall ahead is that much nearer to it than the wall's distance.
+        let mut room = f32::INFINITY;
+        // The current segment's free path, when drawn before its ray is traced.
+        let mut drawn_t_mm: Option<f64> = None;
         loop {
-            let hit = match (self.trace_skipping(&ray, skip), last_wall) {
-                (Some(h), _) => h,
-                // Inside a closed mesh every ray meets a wall. None from a scattering point
-                // means rounding put it a hair beyond the wall its segment was heading for
-                // (a free path of 0.1 µm is a few hundred ulps of the coordinates): the walk
-                // is on that wall. Heading back in, it goes on from there; else it meets the
-                // wall at distance 0.
-                (None, Some(w)) => {
-                    let wall = self.scene.surface(&w);
-                    let interface = self.scene.geometry.triangle_interface[w.triangle as usize];
-                    last_wall = None;
-                    if interface == 0 && dir.dot(outward(wall.ng)) < 0.0 {
-                        ray = Ray::new(wall.p, dir, f32::INFINITY);
-                        skip = w.triangle;
-                        retry_from = Some(wall.offset_origin(dir));
-                        continue;
-                    }
-                    Hit { t: 0.0, ..w }
-                }
-                (None, None) => {
-                    if let Some(origin) = retry_from.take() {
-                        ray = Ray::new(origin, dir, f32::INFINITY);
-                        skip = u32::MAX;
-                        continue;
-                    }
-                    self.stats.walks_escaped += 1;
-                    return None;
-                }
-            };
-            retry_from = None;
-            let dist_mm = hit.t as f64 * mm;
-            let t_mm = -(1.0 - sampler.next_1d() as f64).ln() / sigma_t[hero];
             let sh = sigma_t[hero];
-            if t_mm < dist_mm {
-                // A scattering event inside: the hero's density σt,h e^{−σt,h t} divides both
-                // the channels' σs,c e^{−σt,c t} and their densities, as exponent differences
-                // so that neither under- nor overflows alone.
-                for c in 0..3 {
-                    let e = (-(sigma_t[c] - sh) * t_mm).exp();
-                    f[c] *= layers[k].sigma_s_per_mm[c] / sh * e;
-                    r[c] *= sigma_t[c] / sh * e;
+            let mut inside_ball = false;
+            if skip == u32::MAX && self.scene.integrator.walk_clearance {
+                let t_mm =
+                    *drawn_t_mm.get_or_insert_with(|| -(1.0 - sampler.next_1d() as f64).ln() / sh);
+                let end = ray.at((t_mm / mm) as f32);
+                let covers =
+                    |b: (Vec3, f32)| ray.origin.distance(b.0) < b.1 && end.distance(b.0) < b.1;
+                let mfp = (1.0 / (sh * mm)) as f32;
+                // Balls of 2 to 8 free paths (measured on `scenes/harness/marble.toml`,
+                // single-threaded: 5.1 s tracing every step, 2.9 s with these bounds, 3.3 s
+                // with 16): a narrower ball holds too few steps to repay its query, a wider
+                // one costs more to prove than its extra steps save. A wall known to be
+                // nearer than 2 free paths ahead skips the query.
+                if !ball.is_some_and(covers) && room >= BALL_MIN_FREE_PATHS * mfp {
+                    ball = self.clearance(
+                        ray.origin,
+                        BALL_MIN_FREE_PATHS * mfp,
+                        BALL_MAX_FREE_PATHS * mfp,
+                    );
                 }
-                rescale(&mut f, &mut r);
-                *beta = beta_in * throughput(&f, &r);
-                self.stats.walk_steps += 1;
-                steps += 1;
-                if steps > crate::reference::random_walk::MAX_WALK_STEPS {
-                    self.stats.walks_cut += 1;
-                    return None;
-                }
-                let rr = beta.max_component();
-                if rr < 1.0 {
-                    if sampler.next_1d() >= rr {
+                inside_ball = ball.is_some_and(covers);
+            }
+            let hit = if inside_ball {
+                self.stats.untraced_steps += 1;
+                None
+            } else {
+                let hit = match (self.trace_skipping(&ray, skip), last_wall) {
+                    (Some(h), _) => h,
+                    // Inside a closed mesh every ray meets a wall. None from a scattering point
+                    // means rounding put it a hair beyond the wall its segment was heading for
+                    // (a free path of 0.1 µm is a few hundred ulps of the coordinates): the walk
+                    // is on that wall. Heading back in, it goes on from there; else it meets the
+                    // wall at distance 0.
+                    (None, Some(w)) => {
+                        let wall = self.scene.surface(&w);
+                        let interface = self.scene.geometry.triangle_interface[w.triangle as usize];
+                        last_wall = None;
+                        if interface == 0 && dir.dot(outward(wall.ng)) < 0.0 {
+                            ray = Ray::new(wall.p, dir, f32::INFINITY);
+                            skip = w.triangle;
+                            retry_from = Some(wall.offset_origin(dir));
+                            continue;
+                        }
+                        Hit { t: 0.0, ..w }
+                    }
+                    (None, None) => {
+                        if let Some(origin) = retry_from.take() {
+                            ray = Ray::new(origin, dir, f32::INFINITY);
+                            skip = u32::MAX;
+                            continue;
+                        }
+                        self.stats.walks_escaped += 1;
                         return None;
                     }
-                    beta_in /= rr;
-                    *beta /= rr;
+                };
+                retry_from = None;
+                Some(hit)
+            };
+            let t_mm = drawn_t_mm
+                .take()
+                .unwrap_or_else(|| -(1.0 - sampler.next_1d() as f64).ln() / sh);
+            let hit = match hit {
+                Some(h) if t_mm >= h.t as f64 * mm => h,
+                wall_ahead => {
+                    // A scattering event inside: the hero's density σt,h e^{−σt,h t} divides both
+                    // the channels' σs,c e^{−σt,c t} and their densities, as exponent differences
+                    // so that neither under- nor overflows alone.
+                    for c in 0..3 {
+                        let e = (-(sigma_t[c] - sh) * t_mm).exp();
+                        f[c] *= layers[k].sigma_s_per_mm[c] / sh * e;
+                        r[c] *= sigma_t[c] / sh * e;
+                    }
+                    rescale(&mut f, &mut r);
+                    *beta = beta_in * throughput(&f, &r);
+                    self.stats.walk_steps += 1;
+                    steps += 1;
+                    if steps > crate::reference::random_walk::MAX_WALK_STEPS {
+                        self.stats.walks_cut += 1;
+                        return None;
+                    }
+                    let rr = beta.max_component();
+                    if rr < 1.0 {
+                        if sampler.next_1d() >= rr {
+                            return None;
+                        }
+                        beta_in /= rr;
+                        *beta /= rr;
+                    }
+                    if !beta.is_valid_radiance() {
+                        return None;
+                    }
+                    let x = ray.origin + ray.dir * (t_mm / mm) as f32;
+                    let cos = crate::reference::random_walk::sample_hg_cos(
+                        layers[k].g,
+                        sampler.next_1d() as f64,
+                    ) as f32;
+                    let phi = 2.0 * std::f32::consts::PI * sampler.next_1d();
+                    let f = Frame::from_normal(dir);
+                    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+                    dir = f
+                        .to_world(Vec3::new(sin * phi.cos(), sin * phi.sin(), cos))
+                        .normalize();
+                    ray = Ray::new(x, dir, f32::INFINITY);
+                    skip = u32::MAX;
+                    room = wall_ahead.map_or(f32::INFINITY, |h| h.t - (t_mm / mm) as f32);
+                    last_wall = wall_ahead;
+                    continue;
                 }
-                if !beta.is_valid_radiance() {
-                    return None;
-                }
-                let x = ray.origin + ray.dir * (t_mm / mm) as f32;
-                let cos = crate::reference::random_walk::sample_hg_cos(
-                    layers[k].g,
-                    sampler.next_1d() as f64,
-                ) as f32;
-                let phi = 2.0 * std::f32::consts::PI * sampler.next_1d();
-                let f = Frame::from_normal(dir);
-                let sin = (1.0 - cos * cos).max(0.0).sqrt();
-                dir = f
-                    .to_world(Vec3::new(sin * phi.cos(), sin * phi.sin(), cos))
-                    .normalize();
-                ray = Ray::new(x, dir, f32::INFINITY);
-                skip = u32::MAX;
-                last_wall = Some(hit);
-                continue;
-            }
+            };
+            let dist_mm = hit.t as f64 * mm;
             // The boundary: weight by the probability of getting there without a collision.
             // The probability of flying that far, e^{−σt d}, likewise over the hero's.
             for c in 0..3 {

@@ -451,6 +451,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             rr_start_depth: desc.integrator.rr_start_depth,
             russian_roulette: desc.integrator.russian_roulette,
             light_sampling: desc.integrator.light_sampling,
+            walk_clearance: desc.integrator.walk_clearance,
         },
         scale_mm_per_unit: desc.scale_mm_per_unit,
         geometry,

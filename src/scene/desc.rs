@@ -69,6 +69,10 @@ pub struct IntegratorDesc {
     /// Next-event estimation (light sampling); off, paths find lights only by scattering.
     #[serde(default = "default_true")]
     pub light_sampling: bool,
+    /// Random walks skip the ray of a step that stays inside a ball no surface enters; off,
+    /// every step is traced (the same image, slower: for measuring what the balls save).
+    #[serde(default = "default_true")]
+    pub walk_clearance: bool,
 }
 
 fn default_max_depth() -> u32 {
@@ -88,6 +92,7 @@ impl Default for IntegratorDesc {
             rr_start_depth: default_rr_start(),
             russian_roulette: true,
             light_sampling: true,
+            walk_clearance: true,
         }
     }
 }

@@ -81,6 +81,7 @@ pub struct IntegratorSettings {
     pub rr_start_depth: u32,
     pub russian_roulette: bool,
     pub light_sampling: bool,
+    pub walk_clearance: bool,
 }
 
 #[derive(Clone, Copy, Debug)]

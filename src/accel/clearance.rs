@@ -1,0 +1,223 @@
+//! Clearance queries: how far a point is from the nearest triangle. A random walk deep inside
+//! a medium takes hundreds of short steps per millimetre; a ball around a scattering point that
+//! holds no surface lets every step that stays inside it go without tracing a ray, since a
+//! segment between two points of a ball lies in the ball (issue 14: a walk step should not
+//! pay a traversal from the root when the next wall is known to be far).
+
+use super::Accel;
+use glam::{Vec3, Vec3A};
+
+/// Squared distance from `p` to the closest point of the triangle, by the Voronoi-region
+/// classification of Ericson 2005 ("Real-Time Collision Detection", section 5.1.5,
+/// ClosestPtPointTriangle).
+fn triangle_distance2(p: Vec3A, [a, b, c]: &[Vec3A; 3]) -> f32 {
+    let ab = *b - *a;
+    let ac = *c - *a;
+    let ap = p - *a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length_squared(); // vertex a
+    }
+    let bp = p - *b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length_squared(); // vertex b
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (ap - ab * v).length_squared(); // edge ab
+    }
+    let cp = p - *c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length_squared(); // vertex c
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (ap - ac * w).length_squared(); // edge ac
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (bp - (*c - *b) * w).length_squared(); // edge bc
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (ap - ab * v - ac * w).length_squared() // the face
+}
+
+/// Squared distances from `q` to the node's 8 quantized child boxes (conservative: the boxes
+/// are rounded outwards), decoded axis by axis so that the 8 lanes vectorize.
+#[inline(always)]
+fn child_box_distances2(node: &obvhs::cwbvh::node::CwBvhNode, q: Vec3A) -> [f32; 8] {
+    let e = node.compute_extent();
+    let axis = |lo: &[u8; 8], hi: &[u8; 8], p: f32, e: f32, x: f32| {
+        let mut d = [0.0f32; 8];
+        for i in 0..8 {
+            let min = lo[i] as f32 * e + p;
+            let max = hi[i] as f32 * e + p;
+            let g = (min - x).max(x - max).max(0.0);
+            d[i] = g * g;
+        }
+        d
+    };
+    let dx = axis(&node.child_min_x, &node.child_max_x, node.p.x, e.x, q.x);
+    let dy = axis(&node.child_min_y, &node.child_max_y, node.p.y, e.y, q.y);
+    let dz = axis(&node.child_min_z, &node.child_max_z, node.p.z, e.z, q.z);
+    let mut d = [0.0f32; 8];
+    for i in 0..8 {
+        d[i] = dx[i] + dy[i] + dz[i];
+    }
+    d
+}
+
+impl Accel {
+    /// The radius of a ball around `p` that no triangle enters, at most `max_useful`, or None
+    /// if some triangle lies within `min_useful` (the caller has no use for a smaller ball, and
+    /// the search stops as soon as it finds one). The radius is shrunk by a bound on the
+    /// rounding of the distances, so that it is conservative.
+    pub fn clearance(&self, p: Vec3, min_useful: f32, max_useful: f32) -> Option<f32> {
+        let Some(bvh) = self.bvh.as_ref() else {
+            return Some(max_useful);
+        };
+        let q = Vec3A::from(p);
+        let min2 = min_useful * min_useful;
+        let mut best2 = max_useful * max_useful;
+        // (node, squared distance to its box) still to visit; a depth-first search keeps at
+        // most 7 entries per level of the 8-wide tree.
+        let mut stack = [(0u32, 0.0f32); 256];
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let (index, d2) = stack[len];
+            if d2 >= best2 {
+                continue;
+            }
+            let node = &bvh.nodes[index as usize];
+            let pushed_from = len;
+            let child_d2 = child_box_distances2(node, q);
+            for (child, &cd2) in child_d2.iter().enumerate() {
+                if cd2 >= best2 || node.is_child_empty(child) {
+                    continue;
+                }
+                if node.is_leaf(child) {
+                    let (first, count) = node.child_primitives(child);
+                    for slot in first..first + count {
+                        let t2 = triangle_distance2(q, &self.triangles[slot as usize]);
+                        if t2 < best2 {
+                            best2 = t2;
+                            if best2 < min2 {
+                                return None;
+                            }
+                        }
+                    }
+                } else if len < stack.len() {
+                    stack[len] = (node.child_node_index(child), cd2);
+                    len += 1;
+                } else {
+                    return None; // deeper than any tree lucent builds: no ball, not a wrong one
+                }
+            }
+            // The nearest child goes on top, so that it is searched first and shrinks the
+            // radius that prunes the rest.
+            if let Some(nearest) =
+                (pushed_from..len).min_by(|&a, &b| stack[a].1.total_cmp(&stack[b].1))
+            {
+                stack.swap(nearest, len - 1);
+            }
+        }
+        // Rounding of the coordinates' differences and of the squared sums: a few ulps of the
+        // largest magnitude involved.
+        let radius = best2.sqrt();
+        let slack = 16.0 * f32::EPSILON * (q.abs().max_element() + radius) + 1e-7;
+        let safe = radius - slack;
+        (safe >= min_useful).then_some(safe)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Sampler;
+
+    /// The triangles' distances by brute force: every triangle, densely sampled points on it.
+    fn sampled_distance(p: Vec3, positions: &[Vec3], indices: &[[u32; 3]]) -> f32 {
+        let mut best = f32::INFINITY;
+        let n = 40;
+        for t in indices {
+            let [a, b, c] = t.map(|k| positions[k as usize]);
+            for i in 0..=n {
+                for j in 0..=(n - i) {
+                    let (u, v) = (i as f32 / n as f32, j as f32 / n as f32);
+                    let x = a + (b - a) * u + (c - a) * v;
+                    best = best.min(x.distance(p));
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn point_triangle_distance_matches_sampling_in_every_region() {
+        let tri = [
+            Vec3A::new(0.0, 0.0, 0.0),
+            Vec3A::new(2.0, 0.0, 0.0),
+            Vec3A::new(0.5, 1.5, 0.0),
+        ];
+        let positions = tri.map(Vec3::from);
+        let mut sampler = Sampler::for_pixel(7, 0);
+        for _ in 0..300 {
+            let p = Vec3::new(
+                sampler.next_1d() * 5.0 - 1.5,
+                sampler.next_1d() * 5.0 - 1.5,
+                sampler.next_1d() * 2.0 - 1.0,
+            );
+            let exact = triangle_distance2(p.into(), &tri).sqrt();
+            let sampled = sampled_distance(p, &positions, &[[0, 1, 2]]);
+            // The sampled minimum is above the exact one by at most the lattice spacing's
+            // half-diagonal (2.0/40 at most along an edge).
+            assert!(
+                exact <= sampled + 1e-5 && sampled - exact < 0.06,
+                "at {p}: {exact} against sampled {sampled}"
+            );
+        }
+    }
+
+    #[test]
+    fn clearance_is_the_distance_to_the_nearest_triangle() {
+        let mesh = crate::geometry::mesh::Mesh::icosphere(3);
+        let (positions, indices) = (&mesh.positions, &mesh.indices);
+        let accel = Accel::build(positions, indices);
+        let mut sampler = Sampler::for_pixel(11, 0);
+        for _ in 0..100 {
+            let p = Vec3::new(
+                sampler.next_1d() * 3.0 - 1.5,
+                sampler.next_1d() * 3.0 - 1.5,
+                sampler.next_1d() * 3.0 - 1.5,
+            );
+            let exact = indices
+                .iter()
+                .map(|t| triangle_distance2(p.into(), &t.map(|k| positions[k as usize].into())))
+                .fold(f32::INFINITY, f32::min)
+                .sqrt();
+            match accel.clearance(p, 0.05, 10.0) {
+                Some(r) => assert!(
+                    r <= exact && exact - r < 1e-5,
+                    "at {p}: clearance {r} against {exact}"
+                ),
+                None => assert!(exact < 0.05 + 1e-5, "at {p}: none, but {exact} away"),
+            }
+            // A cap below the distance is returned as it is.
+            if exact > 0.2 {
+                let r = accel.clearance(p, 0.05, 0.1).unwrap();
+                assert!(r <= 0.1 && r > 0.1 - 1e-5, "at {p}: capped clearance {r}");
+            }
+        }
+    }
+}
