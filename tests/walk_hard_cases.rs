@@ -195,6 +195,20 @@ fn light_sampling_through_a_rough_boundary_changes_noise_not_the_image() {
     // that leave and meet the light. The same scene with light sampling switched off finds
     // the light by scattering alone, so the two converge to one image. The area light makes
     // both techniques matter; a sphere of absorbing, forward-scattering medium.
+    light_sampling_changes_noise_not_the_image("alpha = 0.4");
+}
+
+#[test]
+fn light_sampling_through_a_smooth_boundary_changes_noise_not_the_image() {
+    // With a smooth boundary the walk's scattering points connect to the lamp through the
+    // facet where the segment refracts; the balance heuristic splits the light between
+    // those connections and the exits that refract out and meet the lamp by chance.
+    light_sampling_changes_noise_not_the_image("");
+}
+
+/// Renders the sphere under a lamp with light sampling on and off (`boundary`: the boundary's
+/// roughness line) and checks that the object's sum agrees and that light sampling cuts noise.
+fn light_sampling_changes_noise_not_the_image(boundary: &str) {
     let scene_text = |light_sampling: bool| {
         format!(
             r#"{HEAD_ON}light_sampling = {light_sampling}
@@ -202,7 +216,7 @@ fn light_sampling_through_a_rough_boundary_changes_noise_not_the_image() {
 type = "translucent"
 model = "random-walk"
 ior = 1.4
-alpha = 0.4
+{boundary}
 g = 0.5
 sigma_a = [0.02, 0.05, 0.1]
 sigma_s_prime = [0.5, 0.5, 0.5]
@@ -253,12 +267,12 @@ scale = 10.0
         let sigma = (var_x + var_y).sqrt();
         assert!(
             (x - y).abs() < 5.0 * sigma,
-            "channel {c}: with light sampling {x} and without {y} (σ of the difference {sigma})"
+            "{boundary}: channel {c}: with light sampling {x} and without {y} (σ of the difference {sigma})"
         );
         // Light sampling is there to cut noise: it must not add any.
         assert!(
             var_x < var_y,
-            "channel {c}: variance {var_x} with, {var_y} without"
+            "{boundary}: channel {c}: variance {var_x} with, {var_y} without"
         );
     }
 }

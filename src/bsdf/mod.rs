@@ -162,6 +162,17 @@ pub fn reflect_z(w: Vec3) -> Vec3 {
 }
 
 impl Bsdf {
+    /// The relative index η_inside/η_outside of a smooth dielectric (a GGX dielectric below
+    /// the smooth threshold included; 1 when index-matched, which passes light straight).
+    pub fn smooth_dielectric_eta(&self) -> Option<f32> {
+        let eta = match self {
+            Bsdf::SmoothDielectric(b) => b.eta,
+            Bsdf::GgxDielectric(b) if b.is_smooth() => b.eta,
+            _ => return None,
+        };
+        Some(if (eta - 1.0).abs() < 1e-3 { 1.0 } else { eta })
+    }
+
     pub fn flags(&self) -> LobeFlags {
         let r = LobeFlags::REFLECTION;
         let delta = LobeFlags::SPECULAR;

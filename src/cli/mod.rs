@@ -3,6 +3,7 @@
 pub mod accuracy;
 pub mod bake;
 pub mod bench;
+pub mod bench_mitsuba;
 pub mod bsdf;
 pub mod compare;
 pub mod export;
@@ -79,6 +80,9 @@ pub enum Command {
     TextureSpace(texture_space::TextureSpaceArgs),
     /// Measure BVH build time, bare BVH throughput on the renderer's rays, and renderer speed.
     Bench(bench::BenchArgs),
+    /// lucent against Mitsuba 3 on the harness scenes: time per sample and time to equal
+    /// error, with the lucent/Mitsuba ratios.
+    BenchMitsuba(bench_mitsuba::BenchMitsubaArgs),
 }
 
 impl Command {
@@ -102,6 +106,7 @@ impl Command {
             Command::BenchTextureSpace(a) => bench::run_texture_space(a),
             Command::TextureSpace(a) => texture_space::run(a),
             Command::Bench(a) => bench::run(a),
+            Command::BenchMitsuba(a) => bench_mitsuba::run(a),
         }?;
         Ok(ExitCode::SUCCESS)
     }

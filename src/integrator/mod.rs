@@ -6,5 +6,6 @@ mod single;
 mod subsurface;
 mod texture_space;
 mod walk;
+mod walk_nee;
 
 pub use path::{NoObserver, PathTracer, RayObserver, TraceStats};

@@ -95,6 +95,9 @@ pub struct PathTracer<'a, O: RayObserver = NoObserver> {
     pub observer: O,
     /// Reused buffer for the crossings of a probe chord.
     pub(super) probe_hits: Vec<Hit>,
+    /// Set by a random walk that left straight from a scattering point through a smooth
+    /// boundary; the next trace's emitter hit weighs itself with it.
+    pub(super) walk_exit: Option<super::walk_nee::WalkExit>,
 }
 
 impl<'a> PathTracer<'a, NoObserver> {
@@ -174,6 +177,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             stats: TraceStats::default(),
             observer,
             probe_hits: Vec::new(),
+            walk_exit: None,
         }
     }
 
@@ -307,6 +311,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // radiance scaling of refraction (pbrt-v4 section 13.1.6).
         let mut eta_scale = 1.0f32;
         loop {
+            let walk_exit = self.walk_exit.take();
             let Some(hit) = self.trace(&ray) else {
                 if let Some((index, env)) = scene.environment() {
                     let le = env.eval(ray.dir);
@@ -325,7 +330,9 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 if let Light::Area(area) = &scene.lights[light_index as usize] {
                     let le = area.emitted(si.ng, -ray.dir, si.uv);
                     if !le.is_black() {
-                        let w = if prev_delta || !settings.light_sampling {
+                        let w = if let Some(exit) = walk_exit {
+                            self.walk_exit_weight(&exit, si.p, si.ng, light_index)
+                        } else if prev_delta || !settings.light_sampling {
                             1.0
                         } else {
                             power_heuristic(

@@ -14,6 +14,11 @@ use glam::Vec3;
 const BALL_MIN_FREE_PATHS: f32 = 2.0;
 const BALL_MAX_FREE_PATHS: f32 = 8.0;
 
+/// How often a walk's scattering point connects to a lamp through a smooth boundary. Measured
+/// on `scenes/harness/marble.toml` at 256 spp (variance × time, lower is better; 464 without
+/// connections): 551 at every point, 243 at 1/10, 219 at 1/32, 236 at 1/100.
+const REFRACTED_NEE_CHANCE: f64 = 1.0 / 32.0;
+
 impl<'a, O: RayObserver> PathTracer<'a, O> {
     /// The brute-force reference: a volumetric random walk inside the object. One hero
     /// channel, chosen per walk, draws every free path; each channel c is then weighted by the
@@ -83,6 +88,26 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 }
             }
         };
+        // Next-event estimation through the boundary (`walk_nee`): a smooth untextured
+        // boundary around one medium, in a scene with a lamp to connect to. The walk's exits
+        // straight from a scattering point then weigh their lamp hits against it.
+        let refracted_nee = (self.scene.integrator.light_sampling
+            && layers.len() == 1
+            && self.textured_bsdf(si).is_none()
+            && self
+                .scene
+                .lights
+                .iter()
+                .any(|l| matches!(l, crate::light::Light::Area(_))))
+        .then(|| boundary.smooth_dielectric_eta())
+        .flatten();
+        // Whether the current segment starts at a scattering point, the phase function's
+        // density of its direction there, and the hero ratios r at that point.
+        let mut from_scatter = false;
+        let mut exit_phase = 0.0f64;
+        let mut r_at_scatter = r;
+        // The probability that the connection was tried at that point.
+        let mut nee_chance = 1.0f64;
         let mut dir = inside;
         // Segments start exactly on the wall (skipping its own triangle) or at a scattering
         // point, never at an offset origin: free paths are measured from where light is.
@@ -146,6 +171,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                         let interface = self.scene.geometry.triangle_interface[w.triangle as usize];
                         last_wall = None;
                         if interface == 0 && dir.dot(outward(wall.ng)) < 0.0 {
+                            from_scatter = false;
                             ray = Ray::new(wall.p, dir, f32::INFINITY);
                             skip = w.triangle;
                             retry_from = Some(wall.offset_origin(dir));
@@ -200,10 +226,39 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                         return None;
                     }
                     let x = ray.origin + ray.dir * (t_mm / mm) as f32;
+                    if let Some(eta) = refracted_nee {
+                        // The connection costs about three rays, where a step inside a ball
+                        // costs none, and the walk's successive points see the lamp alike:
+                        // it is tried at one point in 32, fewer deep inside a ball (light
+                        // through the boundary falls off as e^{−σt d}), and its density and
+                        // the exits' weights count that chance.
+                        let sigma_min = sigma_t.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * mm;
+                        let clear =
+                            ball.map_or(0.0, |(c, radius)| (radius - x.distance(c)).max(0.0));
+                        let q = (REFRACTED_NEE_CHANCE * (1.0 - sigma_min * clear as f64).exp())
+                            .min(1.0);
+                        nee_chance = q;
+                        if q >= 1.0 || (sampler.next_1d() as f64) < q {
+                            *l += self.refracted_light(
+                                x,
+                                dir,
+                                si.object,
+                                (eta, flipped, q),
+                                layers[k].g,
+                                (beta_in, &f, &r),
+                                sigma_t.map(|s| s * mm),
+                                sampler,
+                            );
+                        }
+                    }
                     let cos = crate::reference::random_walk::sample_hg_cos(
                         layers[k].g,
                         sampler.next_1d() as f64,
-                    ) as f32;
+                    );
+                    exit_phase = crate::profile::single::henyey_greenstein(cos, layers[k].g);
+                    from_scatter = true;
+                    r_at_scatter = r;
+                    let cos = cos as f32;
                     let phi = 2.0 * std::f32::consts::PI * sampler.next_1d();
                     let f = Frame::from_normal(dir);
                     let sin = (1.0 - cos * cos).max(0.0).sqrt();
@@ -243,6 +298,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 };
                 k = k.min(layers.len() - 1);
                 sigma_t = layers[k].sigma_t_per_mm();
+                from_scatter = false;
                 ray = Ray::new(wall.p, dir, f32::INFINITY);
                 skip = hit.triangle;
                 last_wall = None;
@@ -288,6 +344,19 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             *beta = beta_in * throughput(&f, &r);
             let next_dir = wall_frame.to_world(out.wi_local);
             if out.lobe.contains(LobeFlags::TRANSMISSION) {
+                if let (Some(eta), true) = (refracted_nee, from_scatter) {
+                    self.walk_exit = Some(super::walk_nee::WalkExit {
+                        x: ray.origin,
+                        object: si.object,
+                        triangle: hit.triangle,
+                        phase: exit_phase,
+                        r: r_at_scatter,
+                        chance: nee_chance,
+                        sigma_t_per_unit: sigma_t.map(|s| s * mm),
+                        eta,
+                        flipped,
+                    });
+                }
                 return Some(Continuation {
                     ray: wall.spawn_ray(next_dir),
                     pdf: out.pdf,
@@ -296,6 +365,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 });
             }
             dir = next_dir;
+            from_scatter = false;
             ray = Ray::new(wall.p, dir, f32::INFINITY);
             skip = wall.triangle;
             last_wall = None;

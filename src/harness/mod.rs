@@ -4,6 +4,8 @@
 //! rendered by lucent's random walk and, if asked, by each diffusion model, against Mitsuba's
 //! volumetric path tracing of the same medium.
 
+pub mod paired;
+
 use crate::compare::{self, Report};
 use crate::error::{Error, Result};
 use crate::profile::ModelKind;
@@ -15,7 +17,7 @@ use std::process::Command;
 use std::time::Instant;
 
 /// The renderer script, shipped inside the binary so the harness runs from anywhere.
-const SCRIPT: &str = include_str!("../scripts/mitsuba_render.py");
+const SCRIPT: &str = include_str!("../../scripts/mitsuba_render.py");
 
 /// How to set Mitsuba 3 up for lucent (what every "not installed" message tells).
 pub const SETUP: &str = "run scripts/setup-mitsuba from lucent's folder (it makes .venv-mitsuba: python3 -m venv .venv-mitsuba && .venv-mitsuba/bin/pip install mitsuba numpy, and installs Debian's libllvm19 for llvm_ad_rgb), or give --python";

@@ -1,0 +1,74 @@
+//! `lucent bench-mitsuba`: lucent and Mitsuba 3 on the harness scenes, side by side.
+
+use super::out;
+use clap::Args;
+use lucent::{Error, Result};
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct BenchMitsubaArgs {
+    #[arg(default_values_t = ["scenes/harness/surfaces.toml".to_string(), "scenes/harness/marble.toml".to_string()])]
+    scenes: Vec<String>,
+    /// Samples per pixel of the paired renders that time a sample.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
+    spp: u32,
+    #[arg(long, default_value = "llvm_ad_rgb", value_parser = ["scalar_rgb", "llvm_ad_rgb"])]
+    variant: String,
+    /// Wall-time budgets of the equal-time comparison.
+    #[arg(long, value_delimiter = ',', default_value = "2")]
+    seconds: Vec<f64>,
+    /// Samples per pixel of the Mitsuba reference that the equal-time errors are measured
+    /// against.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
+    reference_spp: u32,
+    /// The Python of a venv with Mitsuba 3 (default: $LUCENT_MITSUBA_PYTHON, then
+    /// .venv-mitsuba/bin/python).
+    #[arg(long)]
+    python: Option<PathBuf>,
+    /// Where each scene's harness folder and the table (bench-mitsuba.md, .json) go.
+    #[arg(long, default_value = "bench-mitsuba")]
+    out: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: BenchMitsubaArgs) -> Result<()> {
+    if a.seconds.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(Error::input(
+            Path::new("command line"),
+            "--seconds",
+            format!("{:?} is not a list of positive times", a.seconds),
+            "give budgets such as --seconds 0.5,2",
+        ));
+    }
+    let options = lucent::harness::HarnessOptions {
+        spp: a.spp,
+        variant: a.variant.clone(),
+        models: Vec::new(),
+        python: a.python.clone(),
+        block: 8,
+        alpha: 0.01,
+        seconds: a.seconds.clone(),
+        reference_spp: a.reference_spp,
+    };
+    let scenes: Vec<&Path> = a.scenes.iter().map(Path::new).collect();
+    let pairs = super::with_spinner("rendering each scene with Mitsuba 3 and lucent", || {
+        lucent::harness::paired::pairs(&scenes, &a.out, &options)
+    })?;
+    let json = serde_json::to_string_pretty(&pairs).expect("numbers serialize");
+    lucent::output::write_text_atomic(&a.out.join("bench-mitsuba.json"), &json)?;
+    let markdown = lucent::harness::paired::to_markdown(&pairs);
+    lucent::output::write_text_atomic(&a.out.join("bench-mitsuba.md"), &markdown)?;
+    if a.json {
+        out!("{json}");
+    } else {
+        out!(
+            "lucent against Mitsuba 3 ({}), {} spp per timed render; equal-error ratios against a {}-spp Mitsuba reference",
+            a.variant,
+            a.spp,
+            a.reference_spp
+        );
+        out!("{}", markdown.trim_end());
+    }
+    Ok(())
+}
