@@ -271,3 +271,74 @@ pub fn random_walk_timing(path: &std::path::Path, spp: u32) -> crate::Result<Opt
         out.stats.trace.walk_steps as f64 / t,
     )))
 }
+
+/// One mesh size of `lucent bench --scaling`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ScalingRow {
+    pub triangles: usize,
+    pub build_ms: f64,
+    /// Camera rays framing the sphere (coherent).
+    pub primary_ns_per_ray: f64,
+    /// Rays from those hits in uniform random directions into the sphere (incoherent, as a
+    /// random walk's or a refraction's).
+    pub inner_ns_per_ray: f64,
+}
+
+/// Per-ray cost against mesh size (issue 14's target: at most 2× from 10k to 1M triangles):
+/// icospheres of each subdivision level, `rays` rays of each kind for every size, the best of
+/// `repeats` passes, on the current rayon pool.
+pub fn scaling(subdivisions: &[u32], rays: usize, repeats: usize) -> Vec<ScalingRow> {
+    use crate::math::Sampler;
+    use glam::Vec3;
+    subdivisions
+        .iter()
+        .map(|&s| {
+            let mesh = crate::geometry::Mesh::icosphere(s);
+            let accel = Accel::build(&mesh.positions, &mesh.indices);
+            let side = (rays as f64).sqrt().ceil() as usize;
+            let eye = Vec3::new(0.0, 0.0, 3.0);
+            let primary: Vec<Ray> = (0..side * side)
+                .map(|i| {
+                    let (x, y) = ((i % side) as f32, (i / side) as f32);
+                    let u = 2.4 * ((x + 0.5) / side as f32 - 0.5);
+                    let v = 2.4 * ((y + 0.5) / side as f32 - 0.5);
+                    Ray::new(eye, (Vec3::new(u, v, 0.0) - eye).normalize(), f32::INFINITY)
+                })
+                .collect();
+            let inner: Vec<Ray> = primary
+                .iter()
+                .enumerate()
+                .filter_map(|(i, ray)| {
+                    let hit = accel.intersect(ray)?;
+                    let p = ray.at(hit.t);
+                    let n = p.normalize();
+                    let mut sampler = Sampler::for_pixel(7, i as u64);
+                    let z = 2.0 * sampler.next_1d() - 1.0;
+                    let phi = std::f32::consts::TAU * sampler.next_1d();
+                    let r = (1.0 - z * z).max(0.0).sqrt();
+                    let mut d = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                    if d.dot(n) > 0.0 {
+                        d = -d;
+                    }
+                    Some(Ray::new(p - n * 1e-4, d, f32::INFINITY))
+                })
+                .collect();
+            let best = |rays: &[Ray]| {
+                (0..repeats.max(1))
+                    .map(|_| time_parallel(rays, |r| accel.intersect(r).is_some()).0)
+                    .min()
+                    .unwrap_or_default()
+                    .as_secs_f64()
+                    * 1e9
+                    / rays.len().max(1) as f64
+                    * rayon::current_num_threads() as f64
+            };
+            ScalingRow {
+                triangles: accel.triangle_count(),
+                build_ms: accel.build_time.as_secs_f64() * 1e3,
+                primary_ns_per_ray: best(&primary),
+                inner_ns_per_ray: best(&inner),
+            }
+        })
+        .collect()
+}

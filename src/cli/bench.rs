@@ -19,6 +19,10 @@ pub struct BenchArgs {
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
+    /// Measure instead how the per-ray cost grows with the mesh: icospheres from 5,120 to
+    /// 1,310,720 triangles, the same coherent and incoherent rays on each.
+    #[arg(long)]
+    scaling: bool,
 }
 
 #[derive(Args)]
@@ -32,6 +36,9 @@ pub struct BenchTranslucentArgs {
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
+    if a.scaling {
+        return run_scaling(&a);
+    }
     let scene = load_scene(&a.scene)?;
     let pool = thread_pool(a.threads)?;
     let r = pool.install(|| lucent::bench::run(&scene, a.spp, a.repeats as usize));
@@ -78,6 +85,45 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "obvhs PLOC CwBvh       build {:.1} ms, closest hit {:.2} Mrays/s on the same rays (lucent builds with binned SAH)",
         r.ploc_build_ms,
         r.ploc_closest_rays_per_second / 1e6
+    );
+    Ok(())
+}
+
+fn run_scaling(a: &BenchArgs) -> Result<()> {
+    let pool = thread_pool(a.threads)?;
+    let rows =
+        pool.install(|| lucent::bench::scaling(&[4, 5, 6, 7, 8], 1 << 18, a.repeats as usize));
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&rows).expect("a report of numbers serializes")
+        );
+        return Ok(());
+    }
+    out!(
+        "{:>10} {:>10} {:>16} {:>10} {:>16} {:>10}",
+        "triangles",
+        "build ms",
+        "camera ns/ray",
+        "× first",
+        "inner ns/ray",
+        "× first"
+    );
+    let first = &rows[0];
+    for r in &rows {
+        out!(
+            "{:>10} {:>10.1} {:>16.1} {:>10.2} {:>16.1} {:>10.2}",
+            r.triangles,
+            r.build_ms,
+            r.primary_ns_per_ray,
+            r.primary_ns_per_ray / first.primary_ns_per_ray,
+            r.inner_ns_per_ray,
+            r.inner_ns_per_ray / first.inner_ns_per_ray
+        );
+    }
+    out!(
+        "(ns per ray per thread: wall time × threads / rays; best of {} passes)",
+        a.repeats
     );
     Ok(())
 }
