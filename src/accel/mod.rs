@@ -257,7 +257,7 @@ impl Accel {
         let mut best = (0.0f32, 0.0f32, 0.0f32);
         let (traversal, shift) = Self::obvhs_ray(ray);
         let found = bvh.ray_traverse(traversal, &mut hit, |r, id| {
-            if self.scene_index[id] == skip {
+            if skip != u32::MAX && self.scene_index[id] == skip {
                 return f32::INFINITY;
             }
             match wr.intersect_with(&self.triangles[id], ray.tmax, conservative) {
