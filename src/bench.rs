@@ -40,7 +40,7 @@ pub struct BenchReport {
     pub bare_shadow_rays_per_second: f64,
     /// The recorded mix of closest and shadow rays traced with nothing else done.
     pub bare_mixed_rays_per_second: f64,
-    /// Renderer throughput over bare throughput on the same mix (target ≥ 0.6).
+    /// Renderer throughput over bare throughput on the same mix (issue 14: ≥ 0.75).
     pub renderer_share_of_bare: f64,
     /// The alternative: obvhs's own (PLOC-built) CwBvh on the same closest-hit rays.
     pub ploc_build_ms: f64,

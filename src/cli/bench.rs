@@ -78,7 +78,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         r.render_seconds
     );
     out!(
-        "renderer / bare        {:.0}% (target at least 60%)",
+        "renderer / bare        {:.0}% (issue 14's target: at least 75%)",
         100.0 * r.renderer_share_of_bare
     );
     out!(

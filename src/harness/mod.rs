@@ -63,7 +63,10 @@ pub struct Row {
     pub method: String,
     pub spp: u32,
     pub lucent_seconds_per_render: f64,
+    /// The mean over Mitsuba's renders (the first includes its kernel compilation).
     pub mitsuba_seconds_per_render: f64,
+    /// Mitsuba's last render alone: its time once compiled.
+    pub mitsuba_seconds_compiled: f64,
     pub report: Report,
 }
 
@@ -333,6 +336,7 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
             spp: o.spp,
             lucent_seconds_per_render: lucent_seconds,
             mitsuba_seconds_per_render: mitsuba_seconds,
+            mitsuba_seconds_compiled: mitsuba_times.last().copied().unwrap_or(mitsuba_seconds),
             report,
         });
     }
@@ -372,11 +376,13 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
                 relative_rmse: error_against(&image, &reference),
             };
             let spp_m = ((budget / mitsuba_per_spp).round() as u32).max(1);
-            let (images, times, _) = mitsuba(spp_m, "budget", &[21])?;
+            // The second render of the process is timed: the first includes the LLVM
+            // backend's kernel compilation, which a longer render would amortize.
+            let (images, times, _) = mitsuba(spp_m, "budget", &[20, 21])?;
             let mitsuba = Timed {
                 spp: spp_m,
-                seconds: times[0],
-                relative_rmse: error_against(&images[0], &reference),
+                seconds: times[1],
+                relative_rmse: error_against(&images[1], &reference),
             };
             let time_to_equal_error = (lucent.seconds * lucent.relative_rmse.powi(2))
                 / (mitsuba.seconds * mitsuba.relative_rmse.powi(2)).max(1e-300);

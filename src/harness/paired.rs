@@ -17,6 +17,7 @@ pub struct Pair {
     pub method: String,
     pub pixels: u64,
     pub lucent_us_per_sample: f64,
+    /// Mitsuba's time per sample once its kernels are compiled.
     pub mitsuba_us_per_sample: f64,
     /// lucent's time per sample over Mitsuba's (below 1: lucent is faster).
     pub time_per_sample_ratio: f64,
@@ -43,7 +44,7 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
         let row = &report.rows[0];
         let samples = (pixels * row.spp as u64) as f64;
         let lucent_us = 1e6 * row.lucent_seconds_per_render / samples;
-        let mitsuba_us = 1e6 * row.mitsuba_seconds_per_render / samples;
+        let mitsuba_us = 1e6 * row.mitsuba_seconds_compiled / samples;
         pairs.push(Pair {
             scene: scene.display().to_string(),
             integrator: report.integrator,
