@@ -2,7 +2,7 @@
 
 use super::out;
 use clap::Args;
-use lucent::{Error, Result};
+use lucent::Result;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -33,14 +33,7 @@ pub struct BenchMitsubaArgs {
 }
 
 pub fn run(a: BenchMitsubaArgs) -> Result<()> {
-    if a.seconds.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(Error::input(
-            Path::new("command line"),
-            "--seconds",
-            format!("{:?} is not a list of positive times", a.seconds),
-            "give budgets such as --seconds 0.5,2",
-        ));
-    }
+    super::harness::check_budgets(&a.seconds)?;
     let options = lucent::harness::HarnessOptions {
         spp: a.spp,
         variant: a.variant.clone(),

@@ -46,18 +46,24 @@ pub struct MitsubaArgs {
     json: bool,
 }
 
+/// Refuses equal-time budgets that are not positive finite seconds.
+pub fn check_budgets(seconds: &[f64]) -> Result<()> {
+    if seconds.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(Error::input(
+            Path::new("command line"),
+            "--seconds",
+            format!("{seconds:?} is not a list of positive times"),
+            "give budgets such as --seconds 0.5,2",
+        ));
+    }
+    Ok(())
+}
+
 /// Exit 1 when any row's test rejects "same expectation".
 pub fn run(command: HarnessCommand) -> Result<ExitCode> {
     let HarnessCommand::Mitsuba(a) = command;
     super::check_significance(a.alpha)?;
-    if a.seconds.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(Error::input(
-            Path::new("command line"),
-            "--seconds",
-            format!("{:?} is not a list of positive times", a.seconds),
-            "give budgets such as --seconds 0.5,2",
-        ));
-    }
+    check_budgets(&a.seconds)?;
     let options = lucent::harness::HarnessOptions {
         spp: a.spp,
         variant: a.variant.clone(),

@@ -310,6 +310,9 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // Product of η² over refractions: Russian roulette acts on throughput without the
         // radiance scaling of refraction (pbrt-v4 section 13.1.6).
         let mut eta_scale = 1.0f32;
+        // A walk exit belongs to the path that made it: none left by a path that roulette
+        // ended just after its walk may weigh this one's first hit.
+        self.walk_exit = None;
         loop {
             let walk_exit = self.walk_exit.take();
             let Some(hit) = self.trace(&ray) else {
