@@ -96,10 +96,30 @@ pub(super) struct Refraction {
     pub wi: Vec3,
     /// Unit direction from the facet to the outer point.
     pub wo: Vec3,
-    /// Length inside (scene units).
+    /// Lengths inside and outside (scene units).
     pub d1: f32,
+    pub d2: f32,
+    /// cos θ of the inner and outer segments with the facet's outward normal.
+    pub cos1: f32,
+    pub cos2: f32,
+    pub eta: f32,
     /// 1 − F at the facet.
     pub transmittance: f32,
+}
+
+impl Refraction {
+    /// Solid angle at the scattering point per unit area of a lamp of normal `n_light` at the
+    /// outer point ([`refracted_jacobian`]).
+    pub fn jacobian(&self, n_light: Vec3) -> f32 {
+        refracted_jacobian(
+            self.d1,
+            self.d2,
+            self.cos1,
+            self.cos2,
+            self.eta,
+            n_light.dot(self.wo),
+        )
+    }
 }
 
 /// What a walk's exit carries to its emitter hit, to weigh it against the connection that
@@ -170,6 +190,10 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 wi: dir,
                 wo,
                 d1: h.t,
+                d2,
+                cos1,
+                cos2,
+                eta,
                 transmittance,
                 wall,
             });
@@ -214,10 +238,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         if ls.n_light.dot(c.wo) * ls.n_light.dot(ls.wi) <= 0.0 {
             return Rgb::BLACK;
         }
-        let d2 = c.wall.p.distance(y);
-        let cos1 = c.wi.dot(if flipped { -c.wall.ng } else { c.wall.ng });
-        let cos2 = c.wo.dot(if flipped { -c.wall.ng } else { c.wall.ng });
-        let jacobian = refracted_jacobian(c.d1, d2, cos1, cos2, eta, ls.n_light.dot(c.wo));
+        let jacobian = c.jacobian(ls.n_light);
         let shadow = c.wall.spawn_ray_to(y);
         if !self.unoccluded(&shadow) {
             return Rgb::BLACK;
@@ -258,16 +279,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         if c.wall.triangle != exit.triangle || n_light.dot(c.wo) * n_light.dot(y - exit.x) <= 0.0 {
             return 1.0;
         }
-        let n = if exit.flipped { -c.wall.ng } else { c.wall.ng };
-        let d2 = c.wall.p.distance(y);
-        let jacobian = refracted_jacobian(
-            c.d1,
-            d2,
-            c.wi.dot(n),
-            c.wo.dot(n),
-            exit.eta,
-            n_light.dot(c.wo),
-        );
+        let jacobian = c.jacobian(n_light);
         let p_light = exit.chance * pmf / area_size as f64;
         let a = exit.phase * c.transmittance as f64 * jacobian as f64;
         let mut walk = 0.0;
