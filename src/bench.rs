@@ -42,6 +42,12 @@ pub struct BenchReport {
     pub bare_mixed_rays_per_second: f64,
     /// Renderer throughput over bare throughput on the same mix (issue 14: ≥ 0.75).
     pub renderer_share_of_bare: f64,
+    /// The same rays through obvhs's own traversal (`ray_traverse`, `ray_traverse_miss`) of
+    /// the same tree, with the same triangle test: what lucent's traversal gains.
+    pub obvhs_closest_rays_per_second: f64,
+    pub obvhs_shadow_rays_per_second: f64,
+    pub obvhs_mixed_rays_per_second: f64,
+    pub renderer_share_of_bare_obvhs: f64,
     /// The alternative: obvhs's own (PLOC-built) CwBvh on the same closest-hit rays.
     pub ploc_build_ms: f64,
     pub ploc_closest_rays_per_second: f64,
@@ -106,6 +112,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     let mut best_render = f64::INFINITY;
     let mut render_rays = 0;
     let (mut best_closest, mut best_shadow) = (f64::INFINITY, f64::INFINITY);
+    let (mut obvhs_closest, mut obvhs_shadow) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
         let out = render(scene, options, &hidden);
         best_render = best_render.min(out.stats.wall_time.as_secs_f64());
@@ -114,6 +121,10 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         best_closest = best_closest.min(t.as_secs_f64());
         let (t, _) = time_parallel(&shadow, |r| scene.accel.occluded(r));
         best_shadow = best_shadow.min(t.as_secs_f64());
+        let (t, _) = time_parallel(&closest, |r| scene.accel.intersect_by_obvhs(r).is_some());
+        obvhs_closest = obvhs_closest.min(t.as_secs_f64());
+        let (t, _) = time_parallel(&shadow, |r| scene.accel.occluded_by_obvhs(r));
+        obvhs_shadow = obvhs_shadow.min(t.as_secs_f64());
     }
     let (mut ploc_build, mut ploc_trace) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
@@ -127,6 +138,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     }
     let render_rps = render_rays as f64 / best_render;
     let bare_mixed = (closest.len() + shadow.len()) as f64 / (best_closest + best_shadow);
+    let obvhs_mixed = (closest.len() + shadow.len()) as f64 / (obvhs_closest + obvhs_shadow);
     BenchReport {
         triangles: scene.accel.triangle_count(),
         threads: rayon::current_num_threads(),
@@ -141,6 +153,10 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         bare_shadow_rays_per_second: shadow.len() as f64 / best_shadow,
         bare_mixed_rays_per_second: bare_mixed,
         renderer_share_of_bare: render_rps / bare_mixed,
+        obvhs_closest_rays_per_second: closest.len() as f64 / obvhs_closest,
+        obvhs_shadow_rays_per_second: shadow.len() as f64 / obvhs_shadow,
+        obvhs_mixed_rays_per_second: obvhs_mixed,
+        renderer_share_of_bare_obvhs: render_rps / obvhs_mixed,
         ploc_build_ms: ploc_build * 1e3,
         ploc_closest_rays_per_second: closest.len() as f64 / ploc_trace,
     }

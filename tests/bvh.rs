@@ -124,3 +124,67 @@ fn lines_through_a_closed_mesh_cross_it_an_even_number_of_times() {
         assert!(accel.intersect(&ray).is_some());
     }
 }
+
+/// lucent's traversal against obvhs's own on the hard rays: axis-parallel directions (whose
+/// reciprocals are clamped) and origins on a triangle, over a scene with a flat, axis-aligned
+/// floor (child boxes of zero thickness). Both use the same triangle test, so the closest
+/// distances must agree exactly and the shadow answers must be the same.
+#[test]
+fn traversal_agrees_with_obvhs_on_axis_parallel_rays_and_rays_from_surfaces() {
+    let (mut p, mut idx) = test_geometry();
+    let base = p.len() as u32;
+    p.extend([
+        Vec3::new(-5.0, 0.0, -5.0),
+        Vec3::new(5.0, 0.0, -5.0),
+        Vec3::new(5.0, 0.0, 5.0),
+        Vec3::new(-5.0, 0.0, 5.0),
+    ]);
+    idx.extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
+    let accel = Accel::build(&p, &idx);
+    let axes = [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z];
+    let mut s = Sampler::for_pixel(21, 0);
+    let (mut hits, mut blocked) = (0, 0);
+    for i in 0..20_000 {
+        let tri = idx[(s.next_1d() * idx.len() as f32) as usize % idx.len()];
+        let (u, v) = (s.next_1d(), s.next_1d());
+        let (u, v) = if u + v > 1.0 {
+            (1.0 - u, 1.0 - v)
+        } else {
+            (u, v)
+        };
+        let [a, b, c] = tri.map(|k| p[k as usize]);
+        let origin = if i % 3 == 0 {
+            (s.next_2d().extend(s.next_1d()) - 0.5) * 8.0
+        } else {
+            a + (b - a) * u + (c - a) * v
+        };
+        let dir = if i % 2 == 0 {
+            axes[i / 2 % 6]
+        } else {
+            square_to_uniform_sphere(s.next_2d())
+        };
+        let tmax = if i % 4 < 2 {
+            f32::INFINITY
+        } else {
+            3.0 * s.next_1d()
+        };
+        let ray = Ray::new(origin, dir, tmax);
+        let ours = accel.intersect(&ray);
+        let theirs = accel.intersect_by_obvhs(&ray);
+        assert_eq!(
+            ours.map(|h| h.t),
+            theirs.map(|h| h.t),
+            "ray {ray:?}: {ours:?} against obvhs {theirs:?}"
+        );
+        let brute = brute_force_hits(&p, &idx, &ray);
+        assert_eq!(ours.map(|h| h.t), brute.first().map(|h| h.t), "ray {ray:?}");
+        let occluded = accel.occluded(&ray);
+        assert_eq!(occluded, accel.occluded_by_obvhs(&ray), "ray {ray:?}");
+        hits += ours.is_some() as usize;
+        blocked += occluded as usize;
+    }
+    assert!(
+        hits > 5000 && blocked > 5000,
+        "{hits} hits, {blocked} blocked"
+    );
+}

@@ -6,8 +6,9 @@
 
 mod build;
 mod clearance;
+mod traverse;
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec3Swizzles};
 use obvhs::{
     bvh2::reinsertion::ReinsertionOptimizer, cwbvh::CwBvh, cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh,
     ray::RayHit, triangle::Triangle,
@@ -45,7 +46,8 @@ pub struct Hit {
 /// 2013, section 3).
 struct WatertightRay {
     origin: Vec3A,
-    k: [usize; 3],
+    /// The axis of the direction's largest component, which the permutation makes z.
+    kz: usize,
     shear: Vec3A,
 }
 
@@ -65,7 +67,7 @@ impl WatertightRay {
         let shear = Vec3A::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]);
         WatertightRay {
             origin: origin.into(),
-            k: [kx, ky, kz],
+            kz,
             shear,
         }
     }
@@ -84,12 +86,17 @@ impl WatertightRay {
         tmax: f32,
         conservative: bool,
     ) -> Option<(f32, f32, f32)> {
-        let [kx, ky, kz] = self.k;
         let s = self.shear;
+        // The permutation (kx, ky, kz) is a rotation of the axes: one shuffle, where indexing
+        // the components by kx, ky and kz at run time compiled to branches on every vertex.
         let sheared = |p: Vec3A| {
             let q = p - self.origin;
-            let (x, y, z) = (q[kx], q[ky], q[kz]);
-            (x + s.x * z, y + s.y * z, z)
+            let q = match self.kz {
+                0 => q.yzx(),
+                1 => q.zxy(),
+                _ => q,
+            };
+            (q.x + s.x * q.z, q.y + s.y * q.z, q.z)
         };
         let (p0x, p0y, p0z) = sheared(tri[0]);
         let (p1x, p1y, p1z) = sheared(tri[1]);
@@ -253,28 +260,69 @@ impl Accel {
     fn closest(&self, ray: &Ray, skip: u32, conservative: bool) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        let mut hit = RayHit::none();
-        let mut best = (0.0f32, 0.0f32, 0.0f32);
         let (traversal, shift) = Self::obvhs_ray(ray);
-        let found = bvh.ray_traverse(traversal, &mut hit, |r, id| {
-            if skip != u32::MAX && self.scene_index[id] == skip {
-                return f32::INFINITY;
+        let mut best = (0.0f32, 0.0f32, 0.0f32);
+        // Distances on the traversal's scale (true t + shift).
+        let mut test = |slot: u32, tmax: f32| {
+            if skip != u32::MAX && self.scene_index[slot as usize] == skip {
+                return None;
             }
-            match wr.intersect_with(&self.triangles[id], ray.tmax, conservative) {
-                // Accept exactly when obvhs will (`t < tmax` on the traversal's scale), so
-                // that `best` always belongs to the primitive obvhs reports.
-                Some((t, b1, b2)) if t + shift < r.tmax => {
+            match wr.intersect_with(&self.triangles[slot as usize], ray.tmax, conservative) {
+                Some((t, b1, b2)) if t + shift < tmax => {
                     best = (t, b1, b2);
-                    t + shift
+                    Some(t + shift)
                 }
-                _ => f32::INFINITY,
+                _ => None,
             }
-        });
-        // `best` holds the last accepted hit, which is the closest, since traversal only
-        // accepts hits that shorten the ray.
-        found.then(|| Hit {
+        };
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let slot = match traverse::closest(bvh, &node_ray, traversal.tmax, &mut test) {
+            Some(found) => found.map(|(slot, _)| slot),
+            None => self.obvhs_closest(bvh, traversal, &mut test),
+        };
+        // `best` holds the last accepted hit, which is the closest, since a hit is only
+        // accepted if it is nearer than every one before it.
+        slot.map(|slot| Hit {
             t: best.0,
-            triangle: self.scene_index[hit.primitive_id as usize],
+            triangle: self.scene_index[slot as usize],
+            b1: best.1,
+            b2: best.2,
+        })
+    }
+
+    /// obvhs's own closest-hit traversal, for a tree deeper than lucent's traversal stack.
+    fn obvhs_closest(
+        &self,
+        bvh: &CwBvh,
+        traversal: obvhs::ray::Ray,
+        test: &mut impl FnMut(u32, f32) -> Option<f32>,
+    ) -> Option<u32> {
+        let mut hit = RayHit::none();
+        bvh.ray_traverse(traversal, &mut hit, |r, id| {
+            test(id as u32, r.tmax).unwrap_or(f32::INFINITY)
+        })
+        .then_some(hit.primitive_id)
+    }
+
+    /// The closest hit by obvhs's own CwBvh traversal (`ray_traverse`), for the benchmark's
+    /// and the tests' comparison with lucent's.
+    pub fn intersect_by_obvhs(&self, ray: &Ray) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let wr = WatertightRay::new(ray.origin, ray.dir);
+        let (traversal, shift) = Self::obvhs_ray(ray);
+        let mut best = (0.0f32, 0.0f32, 0.0f32);
+        let slot = self.obvhs_closest(bvh, traversal, &mut |slot, tmax| match wr
+            .intersect(&self.triangles[slot as usize], ray.tmax)
+        {
+            Some((t, b1, b2)) if t + shift < tmax => {
+                best = (t, b1, b2);
+                Some(t + shift)
+            }
+            _ => None,
+        })?;
+        Some(Hit {
+            t: best.0,
+            triangle: self.scene_index[slot as usize],
             b1: best.1,
             b2: best.2,
         })
@@ -282,6 +330,29 @@ impl Accel {
 
     /// True if anything lies in (0, tmax).
     pub fn occluded(&self, ray: &Ray) -> bool {
+        let Some(bvh) = self.bvh.as_ref() else {
+            return false;
+        };
+        let wr = WatertightRay::new(ray.origin, ray.dir);
+        let (traversal, _) = Self::obvhs_ray(ray);
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let blocks = |slot: u32| {
+            wr.intersect(&self.triangles[slot as usize], ray.tmax)
+                .is_some()
+        };
+        traverse::occluded(bvh, &node_ray, traversal.tmax, blocks).unwrap_or_else(|| {
+            !bvh.ray_traverse_miss(traversal, |_, id| {
+                if blocks(id as u32) {
+                    0.0
+                } else {
+                    f32::INFINITY
+                }
+            })
+        })
+    }
+
+    /// True if anything lies in (0, tmax), by obvhs's own traversal (`ray_traverse_miss`).
+    pub fn occluded_by_obvhs(&self, ray: &Ray) -> bool {
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
@@ -300,20 +371,30 @@ impl Accel {
         out.clear();
         let Some(bvh) = self.bvh.as_ref() else { return };
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        bvh.ray_traverse_anyhit(Self::obvhs_ray(ray).0, |_, id| {
-            let triangle = self.scene_index[id];
+        let (traversal, _) = Self::obvhs_ray(ray);
+        let crossing = |slot: u32, keep: &mut dyn FnMut(u32) -> bool| {
+            let triangle = self.scene_index[slot as usize];
             if !keep(triangle) {
-                return;
+                return None;
             }
-            if let Some((t, b1, b2)) = wr.intersect(&self.triangles[id], ray.tmax) {
-                out.push(Hit {
-                    t,
-                    triangle,
-                    b1,
-                    b2,
-                });
-            }
+            let (t, b1, b2) = wr.intersect(&self.triangles[slot as usize], ray.tmax)?;
+            Some(Hit {
+                t,
+                triangle,
+                b1,
+                b2,
+            })
+        };
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let complete = traverse::every(bvh, &node_ray, traversal.tmax, |slot| {
+            out.extend(crossing(slot, &mut keep));
         });
+        if !complete {
+            out.clear();
+            bvh.ray_traverse_anyhit(traversal, |_, id| {
+                out.extend(crossing(id as u32, &mut keep))
+            });
+        }
         merge_coincident_hits(ray, out);
     }
 }

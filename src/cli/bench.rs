@@ -71,6 +71,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
         r.bare_mixed_rays_per_second / 1e6
     );
     out!(
+        "obvhs's traversal      closest hit {:.2}, shadow {:.2}, mixed {:.2} Mrays/s (same tree, rays and triangle test)",
+        r.obvhs_closest_rays_per_second / 1e6,
+        r.obvhs_shadow_rays_per_second / 1e6,
+        r.obvhs_mixed_rays_per_second / 1e6
+    );
+    out!(
         "renderer               {:.2} Mrays/s ({} rays, {} spp, {:.3} s)",
         r.render_rays_per_second / 1e6,
         r.render_rays,
@@ -80,6 +86,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
     out!(
         "renderer / bare        {:.0}% (issue 14's target: at least 75%)",
         100.0 * r.renderer_share_of_bare
+    );
+    out!(
+        "renderer / bare obvhs  {:.0}% (the share of obvhs's own traversal's throughput)",
+        100.0 * r.renderer_share_of_bare_obvhs
     );
     out!(
         "obvhs PLOC CwBvh       build {:.1} ms, closest hit {:.2} Mrays/s on the same rays (lucent builds with binned SAH)",

@@ -1,0 +1,348 @@
+//! lucent's own traversal of obvhs's compressed-wide BVH (issue 14: obvhs stays the BVH, used at
+//! its best). obvhs 0.4 tests a node's 8 quantized child boxes 4 at a time, building each lane
+//! from a scalar byte conversion, and visits hit children in the fixed octant order baked into
+//! the tree; its closest-hit search therefore cannot drop a stacked child that lies beyond the
+//! closest hit found since. This traversal
+//! - tests all 8 child boxes at once, decoding each axis's bytes in one widening conversion
+//!   (the loops below are written so that they vectorize to 8 lanes under AVX2), and
+//! - for closest hits keeps each stacked child's entry distance and visits children nearest
+//!   first, skipping any that starts beyond the closest hit found so far (the ordered traversal
+//!   of Embree, Wald et al. 2014, "Embree: a kernel framework for efficient CPU ray tracing",
+//!   section 4.2).
+//!
+//! Robustness: slab distances use reciprocals of directions clamped away from zero (so that no
+//! 0·∞ arises), and a child's exit distance is enlarged by 2γ₃ relative (the conservative slab
+//! test of pbrt-v4, Pharr, Jakob & Humphreys 2023, section 6.8.2), so a box is never missed by
+//! rounding. The caller's origin shift (see `Accel::obvhs_ray`) keeps every box that holds a
+//! hit in (0, tmax) at an exit distance well above zero.
+
+use glam::Vec3A;
+use obvhs::cwbvh::{CwBvh, node::CwBvhNode};
+use std::mem::MaybeUninit;
+
+/// A stack entry's code: a node index, or (with this bit) a leaf's first primitive slot
+/// shifted by 2 and its primitive count (1 to 3) in the low bits.
+const LEAF: u32 = 1 << 31;
+/// Entries on the traversal stack. Each level pushes at most 7, and lucent's trees are far
+/// shallower than 512 / 7 levels; a deeper one falls back to obvhs's traversal (`None`).
+const STACK: usize = 512;
+
+/// The exit distance's relative enlargement 1 + 2γ₃ (pbrt-v4, section 6.8.2).
+const EXIT_SCALE: f32 = 1.0 + 2.0 * gamma3();
+
+const fn gamma3() -> f32 {
+    let e = 3.0 * f32::EPSILON * 0.5;
+    e / (1.0 - e)
+}
+
+/// A ray as the node test needs it.
+pub struct NodeRay {
+    origin: Vec3A,
+    inv_dir: Vec3A,
+    negative: [bool; 3],
+}
+
+impl NodeRay {
+    pub fn new(origin: Vec3A, dir: Vec3A) -> Self {
+        // Embree's clamp of the direction before its reciprocal: the slab distances stay
+        // finite, so a box plane through the origin gives 0, never 0·∞ = NaN.
+        const MIN_DIR: f32 = 1e-18;
+        let clamp = |d: f32| {
+            if d.abs() < MIN_DIR {
+                MIN_DIR.copysign(d)
+            } else {
+                d
+            }
+        };
+        let d = Vec3A::new(clamp(dir.x), clamp(dir.y), clamp(dir.z));
+        NodeRay {
+            origin,
+            inv_dir: d.recip(),
+            negative: [d.x < 0.0, d.y < 0.0, d.z < 0.0],
+        }
+    }
+}
+
+/// Entry distances (clamped at 0) to the node's 8 child boxes and the mask of those the ray
+/// enters before `tmax` (empty child slots excluded).
+#[inline(always)]
+fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
+    // A child box is p + e·q for its quantized corners q; its slab distances are
+    // q·(e/d) + (p − o)/d.
+    let scale = node.compute_extent() * ray.inv_dir;
+    let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_dir;
+    let near_far = |negative: bool, min: &[u8; 8], max: &[u8; 8]| -> ([u8; 8], [u8; 8]) {
+        if negative { (*max, *min) } else { (*min, *max) }
+    };
+    let (nx, fx) = near_far(ray.negative[0], &node.child_min_x, &node.child_max_x);
+    let (ny, fy) = near_far(ray.negative[1], &node.child_min_y, &node.child_max_y);
+    let (nz, fz) = near_far(ray.negative[2], &node.child_min_z, &node.child_max_z);
+    let mut entry = [0.0f32; 8];
+    let mut exit = [0.0f32; 8];
+    for i in 0..8 {
+        let tnx = nx[i] as f32 * scale.x + offset.x;
+        let tny = ny[i] as f32 * scale.y + offset.y;
+        let tnz = nz[i] as f32 * scale.z + offset.z;
+        let tfx = fx[i] as f32 * scale.x + offset.x;
+        let tfy = fy[i] as f32 * scale.y + offset.y;
+        let tfz = fz[i] as f32 * scale.z + offset.z;
+        // Comparisons rather than f32::max/min: no NaN arises, and these compile to plain
+        // vector max/min.
+        let max = |a: f32, b: f32| if a > b { a } else { b };
+        let min = |a: f32, b: f32| if a < b { a } else { b };
+        entry[i] = max(max(tnx, tny), max(tnz, 0.0));
+        exit[i] = min(min(tfx, tfy), min(tfz, tmax)) * EXIT_SCALE;
+    }
+    let mut mask = 0u32;
+    for i in 0..8 {
+        mask |= ((entry[i] <= exit[i]) as u32) << i;
+    }
+    let meta = u64::from_le_bytes(node.child_meta);
+    (entry, mask & occupied_slots(meta))
+}
+
+/// Bit i set where child slot i is in use (its meta byte is not zero).
+#[inline(always)]
+fn occupied_slots(meta: u64) -> u32 {
+    let mut mask = 0u32;
+    for i in 0..8 {
+        mask |= (((meta >> (8 * i)) & 0xff != 0) as u32) << i;
+    }
+    mask
+}
+
+/// The traversal stack: (code, entry distance) pairs in a fixed array that is not cleared
+/// first (clearing 4 KB per ray cost more than the traversal of a small scene).
+struct Stack {
+    entries: [MaybeUninit<(u32, f32)>; STACK],
+    len: usize,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Self {
+        Stack {
+            entries: [const { MaybeUninit::uninit() }; STACK],
+            len: 0,
+        }
+    }
+
+    /// Pushes the entries in order; false (and nothing pushed) if they do not fit.
+    #[inline(always)]
+    fn push_all(&mut self, items: &[(u32, f32)]) -> bool {
+        let end = self.len + items.len();
+        if end > STACK {
+            return false;
+        }
+        for (slot, item) in self.entries[self.len..end].iter_mut().zip(items) {
+            slot.write(*item);
+        }
+        self.len = end;
+        true
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        self.len = self.len.checked_sub(1)?;
+        // SAFETY: every entry below `len` was written by `push_all`.
+        Some(unsafe { self.entries[self.len].assume_init() })
+    }
+}
+
+#[inline(always)]
+fn child_code(node: &CwBvhNode, child: usize) -> u32 {
+    if node.is_leaf(child) {
+        let (first, count) = node.child_primitives(child);
+        LEAF | (first << 2) | count
+    } else {
+        node.child_node_index(child)
+    }
+}
+
+/// Shadow-ray traversal: stops at the first primitive that `blocks`. Children are visited in
+/// no particular order: most shadow rays are unblocked and visit every box they enter, so
+/// sorting would cost more than an early occluder saves. Returns Some(blocked), or None if
+/// the tree was too deep for the fixed stack.
+#[inline(always)]
+pub fn occluded(
+    bvh: &CwBvh,
+    ray: &NodeRay,
+    tmax: f32,
+    mut blocks: impl FnMut(u32) -> bool,
+) -> Option<bool> {
+    let mut blocked = false;
+    let complete = unordered(bvh, ray, tmax, |slot| {
+        blocked = blocks(slot);
+        blocked
+    });
+    (complete || blocked).then_some(blocked)
+}
+
+/// Closest-hit traversal, nearest child first. `test(slot, tmax)` intersects BVH primitive `slot` and returns its
+/// distance if it is below `tmax` (distances on the scale of `ray`). Returns the slot and
+/// distance of the closest hit below `tmax`, or `Some(None)` for a miss; `None` if the tree was
+/// too deep for the fixed stack (the caller then uses obvhs's traversal).
+#[inline(always)]
+pub fn closest(
+    bvh: &CwBvh,
+    ray: &NodeRay,
+    tmax: f32,
+    mut test: impl FnMut(u32, f32) -> Option<f32>,
+) -> Option<Option<(u32, f32)>> {
+    let mut best_t = tmax;
+    let mut best = None;
+    let mut stack = Stack::new();
+    let mut current = 0u32; // the root
+    loop {
+        if current & LEAF == 0 {
+            let node = &bvh.nodes[current as usize];
+            let (entry, mut mask) = child_entries(node, ray, best_t);
+            // The hit children, nearest last (so the nearest is visited next and the rest are
+            // pushed farthest first).
+            let mut order = [(0u32, 0.0f32); 8];
+            let mut n = 0;
+            while mask != 0 {
+                let child = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let t = entry[child];
+                let mut k = n;
+                while k > 0 && order[k - 1].1 < t {
+                    order[k] = order[k - 1];
+                    k -= 1;
+                }
+                order[k] = (child_code(node, child), t);
+                n += 1;
+            }
+            if n > 0 {
+                if !stack.push_all(&order[..n - 1]) {
+                    return None;
+                }
+                current = order[n - 1].0;
+                continue;
+            }
+        } else {
+            let first = (current & !LEAF) >> 2;
+            for slot in first..first + (current & 3) {
+                if let Some(t) = test(slot, best_t) {
+                    best_t = t;
+                    best = Some((slot, t));
+                }
+            }
+        }
+        // Next: the nearest stacked entry that starts before the closest hit.
+        loop {
+            let Some((code, t)) = stack.pop() else {
+                return Some(best);
+            };
+            if t <= best_t * EXIT_SCALE {
+                current = code;
+                break;
+            }
+        }
+    }
+}
+
+/// Every primitive slot whose child box the ray enters before `tmax`, visited in no particular
+/// order (for all-hits queries).  Returns false if the tree was too deep for the fixed stack.
+#[inline(always)]
+pub fn every(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32)) -> bool {
+    unordered(bvh, ray, tmax, |slot| {
+        visit(slot);
+        false
+    })
+}
+
+/// Visits the primitive slots whose child boxes the ray enters, depth first in slot order,
+/// until `visit` returns true. Returns false if the tree was too deep for the fixed stack
+/// (and traversal stopped there), true otherwise.
+#[inline(always)]
+fn unordered(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32) -> bool) -> bool {
+    let mut stack = Stack::new();
+    stack.push_all(&[(0, 0.0)]); // the root
+    while let Some((index, _)) = stack.pop() {
+        let node = &bvh.nodes[index as usize];
+        let (_, mut mask) = child_entries(node, ray, tmax);
+        while mask != 0 {
+            let child = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if node.is_leaf(child) {
+                let (first, count) = node.child_primitives(child);
+                for slot in first..first + count {
+                    if visit(slot) {
+                        return true;
+                    }
+                }
+            } else if !stack.push_all(&[(node.child_node_index(child), 0.0)]) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// The 8-lane node test against the slab test on each child's decoded world box, done in
+    /// f64: every box the exact test enters must be entered, and the entry distances agree.
+    #[test]
+    fn node_test_enters_every_box_the_exact_slab_test_enters() {
+        let mesh = crate::geometry::mesh::Mesh::icosphere(3);
+        let accel = super::super::Accel::build(&mesh.positions, &mesh.indices);
+        let bvh = accel.bvh.as_ref().unwrap();
+        let mut sampler = crate::math::Sampler::for_pixel(3, 0);
+        let mut checked = 0;
+        for k in 0..2000 {
+            let o = Vec3::new(
+                sampler.next_1d() * 4.0 - 2.0,
+                sampler.next_1d() * 4.0 - 2.0,
+                sampler.next_1d() * 4.0 - 2.0,
+            );
+            let mut d = crate::math::square_to_uniform_sphere(sampler.next_2d());
+            // Axis-parallel rays too, where a reciprocal is clamped.
+            if k % 5 == 0 {
+                d = Vec3::new(0.0, if d.y < 0.0 { -1.0 } else { 1.0 }, 0.0);
+            }
+            let ray = NodeRay::new(o.into(), d.into());
+            for node in &bvh.nodes {
+                let (entry, mask) = child_entries(node, &ray, 10.0);
+                for child in 0..8 {
+                    if node.is_child_empty(child) {
+                        assert_eq!(mask & (1 << child), 0);
+                        continue;
+                    }
+                    let b = node.child_aabb(child);
+                    let (mut t0, mut t1) = (0.0f64, 10.0f64);
+                    for a in 0..3 {
+                        let (o, d) = (o[a] as f64, d[a] as f64);
+                        let (lo, hi) = (b.min[a] as f64, b.max[a] as f64);
+                        if d == 0.0 {
+                            if o < lo || o > hi {
+                                t1 = -1.0;
+                            }
+                            continue;
+                        }
+                        let (ta, tb) = ((lo - o) / d, (hi - o) / d);
+                        t0 = t0.max(ta.min(tb));
+                        t1 = t1.min(ta.max(tb));
+                    }
+                    if t0 <= t1 {
+                        assert!(
+                            mask & (1 << child) != 0,
+                            "box {b:?} missed by {o} + t {d} in [{t0}, {t1}]"
+                        );
+                        assert!(
+                            (entry[child] as f64 - t0).abs() <= 1e-5 * (1.0 + t0),
+                            "entry {} against {t0}",
+                            entry[child]
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 2000, "only {checked} boxes entered");
+    }
+}
