@@ -230,6 +230,9 @@ impl Accel {
     /// `shift` behind the true origin, where every hit in (0, tmax) lies beyond that cull
     /// distance; the triangle test keeps the true origin, so distances are exact and nothing
     /// behind the origin is accepted. Callbacks convert: true t = traversal t − shift.
+    /// lucent's own traversal ([`traverse`]) culls at 0, not 1e-4, but takes the same shifted
+    /// ray: every box that holds a hit then has an exit distance of at least `shift`, far above
+    /// the rounding of the slab test, and obvhs's traversal stays a drop-in fallback.
     fn obvhs_ray(ray: &Ray) -> (obvhs::ray::Ray, f32) {
         const CULL_GUARD: f32 = 2e-4;
         // Large coordinates round a small step away: the shift also covers a few ulps.
