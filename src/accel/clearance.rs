@@ -77,14 +77,30 @@ fn child_box_distances2(node: &obvhs::cwbvh::node::CwBvhNode, q: Vec3A) -> [f32;
     d
 }
 
+/// A triangle that a clearance query found within its `min_useful` distance: the caller can
+/// ask whether it is still that near to a later point ([`Accel::is_within`]), which costs one
+/// triangle where a failing query searches many.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearTriangle(u32);
+
+impl NearTriangle {
+    /// A handle naming no triangle: its distance is infinite.
+    const NONE: NearTriangle = NearTriangle(u32::MAX);
+}
+
 impl Accel {
-    /// The radius of a ball around `p` that no triangle enters, at most `max_useful`, or None
-    /// if some triangle lies within `min_useful` (the caller has no use for a smaller ball, and
-    /// the search stops as soon as it finds one). The radius is shrunk by a bound on the
-    /// rounding of the distances, so that it is conservative.
-    pub fn clearance(&self, p: Vec3, min_useful: f32, max_useful: f32) -> Option<f32> {
+    /// The radius of a ball around `p` that no triangle enters, at most `max_useful`, or
+    /// Err(the triangle found) if some triangle lies within `min_useful` (the caller has no
+    /// use for a smaller ball, and the search stops as soon as it finds one). The radius is
+    /// shrunk by a bound on the rounding of the distances, so that it is conservative.
+    pub fn clearance(
+        &self,
+        p: Vec3,
+        min_useful: f32,
+        max_useful: f32,
+    ) -> Result<f32, NearTriangle> {
         let Some(bvh) = self.bvh.as_ref() else {
-            return Some(max_useful);
+            return Ok(max_useful);
         };
         let q = Vec3A::from(p);
         let min2 = min_useful * min_useful;
@@ -113,7 +129,7 @@ impl Accel {
                         if t2 < best2 {
                             best2 = t2;
                             if best2 < min2 {
-                                return None;
+                                return Err(NearTriangle(slot));
                             }
                         }
                     }
@@ -121,7 +137,8 @@ impl Accel {
                     stack[len] = (node.child_node_index(child), cd2);
                     len += 1;
                 } else {
-                    return None; // deeper than any tree lucent builds: no ball, not a wrong one
+                    // Deeper than any tree lucent builds: no ball, not a wrong one.
+                    return Err(NearTriangle::NONE);
                 }
             }
             // The nearest child goes on top, so that it is searched first and shrinks the
@@ -137,7 +154,22 @@ impl Accel {
         let radius = best2.sqrt();
         let slack = 16.0 * f32::EPSILON * (q.abs().max_element() + radius) + 1e-7;
         let safe = radius - slack;
-        (safe >= min_useful).then_some(safe)
+        if safe >= min_useful {
+            Ok(safe)
+        } else {
+            // Rounding alone took the ball below `min_useful`; the search kept no handle on
+            // the triangle, so the caller will query again.
+            Err(NearTriangle::NONE)
+        }
+    }
+
+    /// Whether a triangle that a clearance query found lies within `radius` of `p` (never
+    /// for a handle that names none), computed as the query computes it: if so, a query at
+    /// `p` with `min_useful = radius` would fail.
+    pub fn is_within(&self, near: NearTriangle, p: Vec3, radius: f32) -> bool {
+        self.triangles
+            .get(near.0 as usize)
+            .is_some_and(|t| triangle_distance2(p.into(), t) < radius * radius)
     }
 }
 
@@ -207,11 +239,20 @@ mod tests {
                 .fold(f32::INFINITY, f32::min)
                 .sqrt();
             match accel.clearance(p, 0.05, 10.0) {
-                Some(r) => assert!(
+                Ok(r) => assert!(
                     r <= exact && exact - r < 1e-5,
                     "at {p}: clearance {r} against {exact}"
                 ),
-                None => assert!(exact < 0.05 + 1e-5, "at {p}: none, but {exact} away"),
+                Err(near) => {
+                    assert!(exact < 0.05 + 1e-5, "at {p}: none, but {exact} away");
+                    // The triangle it names is the one that made the query fail, and no
+                    // triangle is nearer than the nearest.
+                    assert!(
+                        accel.is_within(near, p, 0.05),
+                        "at {p}: {near:?} not within"
+                    );
+                    assert!(!accel.is_within(near, p, exact * 0.999), "at {p}: {near:?}");
+                }
             }
             // A cap below the distance is returned as it is.
             if exact > 0.2 {

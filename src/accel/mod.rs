@@ -8,6 +8,8 @@ mod build;
 mod clearance;
 mod traverse;
 
+pub use clearance::NearTriangle;
+
 use glam::{Vec3, Vec3A, Vec3Swizzles};
 use obvhs::{
     bvh2::reinsertion::ReinsertionOptimizer, cwbvh::CwBvh, cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh,

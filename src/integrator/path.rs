@@ -194,14 +194,14 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         self.scene.intersect_skipping(ray, skip)
     }
 
-    /// A ball around `p` that no surface enters, of radius at least `min_useful` (else None)
-    /// and at most `max_useful` (see `Accel::clearance`).
+    /// A ball around `p` that no surface enters, of radius at least `min_useful` and at most
+    /// `max_useful`, or the triangle found nearer (see `Accel::clearance`).
     pub(super) fn clearance(
         &mut self,
         p: Vec3,
         min_useful: f32,
         max_useful: f32,
-    ) -> Option<(Vec3, f32)> {
+    ) -> Result<(Vec3, f32), crate::accel::NearTriangle> {
         self.stats.clearance_queries += 1;
         self.scene
             .accel

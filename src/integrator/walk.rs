@@ -126,6 +126,8 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         // medium most steps are such; the walk makes exactly the decisions it would make by
         // tracing every step.
         let mut ball: Option<(Vec3, f32)> = None;
+        // The triangle the last failed query found within the smallest useful ball.
+        let mut near: Option<crate::accel::NearTriangle> = None;
         // An upper bound on the current origin's clearance (scene units): a traced step that
         // scattered short of the wall ahead is that much nearer to it than the wall's distance.
         let mut room = f32::INFINITY;
@@ -145,13 +147,27 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 // single-threaded: 5.1 s tracing every step, 2.9 s with these bounds, 3.3 s
                 // with 16): a narrower ball holds too few steps to repay its query, a wider
                 // one costs more to prove than its extra steps save. A wall known to be
-                // nearer than 2 free paths ahead skips the query.
-                if !ball.is_some_and(covers) && room >= BALL_MIN_FREE_PATHS * mfp {
-                    ball = self.clearance(
-                        ray.origin,
-                        BALL_MIN_FREE_PATHS * mfp,
-                        BALL_MAX_FREE_PATHS * mfp,
-                    );
+                // nearer than 2 free paths ahead skips the query; so does the triangle that
+                // the last failed query found, if it is still that near: the query would fail
+                // again, so there is no ball, as it would have answered (one triangle's
+                // distance, where a failing query searches many: on the marble harness scene
+                // 40% of the queries, 2–8% of the time).
+                let min_ball = BALL_MIN_FREE_PATHS * mfp;
+                if !ball.is_some_and(covers) && room >= min_ball {
+                    if near.is_some_and(|n| self.scene.accel.is_within(n, ray.origin, min_ball)) {
+                        ball = None;
+                    } else {
+                        match self.clearance(ray.origin, min_ball, BALL_MAX_FREE_PATHS * mfp) {
+                            Ok(b) => {
+                                ball = Some(b);
+                                near = None;
+                            }
+                            Err(n) => {
+                                ball = None;
+                                near = Some(n);
+                            }
+                        }
+                    }
                 }
                 inside_ball = ball.is_some_and(covers);
             }
