@@ -19,6 +19,13 @@ const BALL_MAX_FREE_PATHS: f32 = 8.0;
 /// connections): 551 at every point, 243 at 1/10, 219 at 1/32, 236 at 1/100.
 const REFRACTED_NEE_CHANCE: f64 = 1.0 / 32.0;
 
+/// How far beyond a free path `t` (scene units) from `origin` a wall must lie for rounding
+/// of the new point's coordinates never to put it on the wall's far side: 64 ulps of the
+/// coordinates, or a thousandth of the path.
+fn rounding_margin(t: f32, origin: Vec3) -> f32 {
+    (t * 1e-3).max(64.0 * f32::EPSILON * origin.abs().max_element())
+}
+
 impl<'a, O: RayObserver> PathTracer<'a, O> {
     /// The brute-force reference: a volumetric random walk inside the object. One hero
     /// channel, chosen per walk, draws every free path; each channel c is then weighted by the
@@ -175,8 +182,24 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 self.stats.untraced_steps += 1;
                 None
             } else {
-                let hit = match (self.trace_skipping(&ray, skip), last_wall) {
-                    (Some(h), _) => h,
+                // A segment from a scattering point with no wall in rounding reach behind it
+                // need only be traced as far as its free path, plus a margin: a wall beyond
+                // that changes nothing now, and without one the next scattering point lies
+                // that margin inside the surface, beyond rounding's reach. (A ray to infinity
+                // visits every box along the whole chord.)
+                let short_tmax = drawn_t_mm
+                    .filter(|_| skip == u32::MAX && last_wall.is_none())
+                    .map(|t_mm| {
+                        let t = (t_mm / mm) as f32;
+                        t + rounding_margin(t, ray.origin)
+                    });
+                let traced = Ray {
+                    tmax: short_tmax.unwrap_or(ray.tmax),
+                    ..ray
+                };
+                let hit = match (self.trace_skipping(&traced, skip), last_wall) {
+                    (Some(h), _) => Some(h),
+                    (None, _) if short_tmax.is_some() => None,
                     // Inside a closed mesh every ray meets a wall. None from a scattering point
                     // means rounding put it a hair beyond the wall its segment was heading for
                     // (a free path of 0.1 µm is a few hundred ulps of the coordinates): the walk
@@ -193,7 +216,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                             retry_from = Some(wall.offset_origin(dir));
                             continue;
                         }
-                        Hit { t: 0.0, ..w }
+                        Some(Hit { t: 0.0, ..w })
                     }
                     (None, None) => {
                         if let Some(origin) = retry_from.take() {
@@ -206,7 +229,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                     }
                 };
                 retry_from = None;
-                Some(hit)
+                hit
             };
             let t_mm = drawn_t_mm
                 .take()
@@ -283,8 +306,10 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                         .normalize();
                     ray = Ray::new(x, dir, f32::INFINITY);
                     skip = u32::MAX;
-                    room = wall_ahead.map_or(f32::INFINITY, |h| h.t - (t_mm / mm) as f32);
-                    last_wall = wall_ahead;
+                    let t = (t_mm / mm) as f32;
+                    room = wall_ahead.map_or(f32::INFINITY, |h| h.t - t);
+                    // Kept only where rounding can put the new point beyond it.
+                    last_wall = wall_ahead.filter(|h| h.t - t <= rounding_margin(t, ray.origin));
                     continue;
                 }
             };
