@@ -19,11 +19,11 @@ const BALL_MAX_FREE_PATHS: f32 = 8.0;
 /// connections): 551 at every point, 243 at 1/10, 219 at 1/32, 236 at 1/100.
 const REFRACTED_NEE_CHANCE: f64 = 1.0 / 32.0;
 
-/// How far beyond a free path `t` (scene units) from `origin` a wall must lie for rounding
-/// of the new point's coordinates never to put it on the wall's far side: 64 ulps of the
-/// coordinates, or a thousandth of the path.
-fn rounding_margin(t: f32, origin: Vec3) -> f32 {
-    (t * 1e-3).max(64.0 * f32::EPSILON * origin.abs().max_element())
+/// How far beyond a free path of length `t` (scene units) from `from` to `to` a wall must lie
+/// for rounding of the new point's coordinates never to put it on the wall's far side: 64
+/// ulps of the coordinates, or a thousandth of the path.
+fn rounding_margin(t: f32, from: Vec3, to: Vec3) -> f32 {
+    (t * 1e-3).max(64.0 * f32::EPSILON * from.abs().max(to.abs()).max_element())
 }
 
 impl<'a, O: RayObserver> PathTracer<'a, O> {
@@ -191,7 +191,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                     .filter(|_| skip == u32::MAX && last_wall.is_none())
                     .map(|t_mm| {
                         let t = (t_mm / mm) as f32;
-                        t + rounding_margin(t, ray.origin)
+                        t + rounding_margin(t, ray.origin, ray.at(t))
                     });
                 let traced = Ray {
                     tmax: short_tmax.unwrap_or(ray.tmax),
@@ -304,12 +304,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                     dir = f
                         .to_world(Vec3::new(sin * phi.cos(), sin * phi.sin(), cos))
                         .normalize();
-                    ray = Ray::new(x, dir, f32::INFINITY);
-                    skip = u32::MAX;
                     let t = (t_mm / mm) as f32;
                     room = wall_ahead.map_or(f32::INFINITY, |h| h.t - t);
                     // Kept only where rounding can put the new point beyond it.
-                    last_wall = wall_ahead.filter(|h| h.t - t <= rounding_margin(t, ray.origin));
+                    let margin = rounding_margin(t, ray.origin, x);
+                    last_wall = wall_ahead.filter(|h| h.t - t <= margin);
+                    ray = Ray::new(x, dir, f32::INFINITY);
+                    skip = u32::MAX;
                     continue;
                 }
             };
