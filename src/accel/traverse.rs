@@ -171,11 +171,12 @@ pub fn occluded(
     mut blocks: impl FnMut(u32) -> bool,
 ) -> Option<bool> {
     let mut blocked = false;
-    let complete = unordered(bvh, ray, tmax, |slot| {
+    // `unordered` is false only when the stack overflowed, not when `blocks` stopped it.
+    unordered(bvh, ray, tmax, |slot| {
         blocked = blocks(slot);
         blocked
-    });
-    (complete || blocked).then_some(blocked)
+    })
+    .then_some(blocked)
 }
 
 /// Closest-hit traversal, nearest child first. `test(slot, tmax)` intersects BVH primitive `slot` and returns its
@@ -333,6 +334,8 @@ mod tests {
                             mask & (1 << child) != 0,
                             "box {b:?} missed by {o} + t {d} in [{t0}, {t1}]"
                         );
+                        // The f32 slab distances are q·(e/d) + (p − o)/d: a few roundings
+                        // of the binding terms, at most about 10 here, so well under 1e-5.
                         assert!(
                             (entry[child] as f64 - t0).abs() <= 1e-5 * (1.0 + t0),
                             "entry {} against {t0}",
