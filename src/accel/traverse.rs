@@ -65,8 +65,82 @@ impl NodeRay {
 
 /// Entry distances (clamped at 0) to the node's 8 child boxes and the mask of those the ray
 /// enters before `tmax` (empty child slots excluded).
+///
+/// With AVX2 (lucent's default build, x86-64-v3) the 8 boxes are one vector each way, written
+/// with intrinsics: the portable loop below compiles to the same arithmetic, but LLVM builds its
+/// masks with scalar compares and shuffles, which took a tenth of a closest-hit query. Both
+/// versions round the same operations in the same order, so they give the same bits.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 #[inline(always)]
 fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
+    use std::arch::x86_64::*;
+    // SAFETY: this version is compiled only where AVX2 is enabled for the whole build (the
+    // cfg above), and every load and store below stays inside the array it names.
+    unsafe {
+        let scale = node.compute_extent() * ray.inv_dir;
+        let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_dir;
+        // `_mm_loadl_epi64` reads 8 bytes (unaligned) from an 8-byte array.
+        let bytes = |b: &[u8; 8]| _mm_loadl_epi64(b.as_ptr().cast());
+        let slab = |b: &[u8; 8], s: f32, o: f32| {
+            let q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes(b)));
+            _mm256_add_ps(_mm256_mul_ps(q, _mm256_set1_ps(s)), _mm256_set1_ps(o))
+        };
+        let near_far = |negative: bool, min: &[u8; 8], max: &[u8; 8], s: f32, o: f32| {
+            let (near, far) = if negative { (max, min) } else { (min, max) };
+            (slab(near, s, o), slab(far, s, o))
+        };
+        let (nx, fx) = near_far(
+            ray.negative[0],
+            &node.child_min_x,
+            &node.child_max_x,
+            scale.x,
+            offset.x,
+        );
+        let (ny, fy) = near_far(
+            ray.negative[1],
+            &node.child_min_y,
+            &node.child_max_y,
+            scale.y,
+            offset.y,
+        );
+        let (nz, fz) = near_far(
+            ray.negative[2],
+            &node.child_min_z,
+            &node.child_max_z,
+            scale.z,
+            offset.z,
+        );
+        // maxps(a, b) is a > b ? a : b and minps(a, b) is a < b ? a : b, as in the portable loop.
+        let entry = _mm256_max_ps(
+            _mm256_max_ps(nx, ny),
+            _mm256_max_ps(nz, _mm256_setzero_ps()),
+        );
+        let exit = _mm256_mul_ps(
+            _mm256_min_ps(
+                _mm256_min_ps(fx, fy),
+                _mm256_min_ps(fz, _mm256_set1_ps(tmax)),
+            ),
+            _mm256_set1_ps(EXIT_SCALE),
+        );
+        let entered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32;
+        let empty = _mm_movemask_epi8(_mm_cmpeq_epi8(bytes(&node.child_meta), _mm_setzero_si128()));
+        let mut entries = [0.0f32; 8];
+        // `entries` holds 8 floats; the store is unaligned.
+        _mm256_storeu_ps(entries.as_mut_ptr(), entry);
+        (entries, entered & !(empty as u32) & 0xff)
+    }
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+#[inline(always)]
+fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
+    child_entries_portable(node, ray, tmax)
+}
+
+/// The node test in plain Rust (the fallback without AVX2, and the AVX2 version's reference).
+#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
+#[inline(always)]
+fn child_entries_portable(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
     // A child box is p + e·q for its quantized corners q; its slab distances are
     // q·(e/d) + (p − o)/d.
     let scale = node.compute_extent() * ray.inv_dir;
@@ -102,6 +176,7 @@ fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) 
 }
 
 /// Bit i set where child slot i is in use (its meta byte is not zero).
+#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
 #[inline(always)]
 fn occupied_slots(meta: u64) -> u32 {
     let mut mask = 0u32;
@@ -288,6 +363,7 @@ mod tests {
 
     /// The 8-lane node test against the slab test on each child's decoded world box, done in
     /// f64: every box the exact test enters must be entered, and the entry distances agree.
+    /// The AVX2 version is checked against the portable one on the same rays.
     #[test]
     fn node_test_enters_every_box_the_exact_slab_test_enters() {
         let mesh = crate::geometry::mesh::Mesh::icosphere(3);
@@ -309,6 +385,14 @@ mod tests {
             let ray = NodeRay::new(o.into(), d.into());
             for node in &bvh.nodes {
                 let (entry, mask) = child_entries(node, &ray, 10.0);
+                // The AVX2 version (where built) gives the portable version's bits.
+                let (portable_entry, portable_mask) = child_entries_portable(node, &ray, 10.0);
+                assert_eq!(mask, portable_mask);
+                for (child, (fast, portable)) in entry.iter().zip(&portable_entry).enumerate() {
+                    if mask & (1 << child) != 0 {
+                        assert_eq!(fast.to_bits(), portable.to_bits());
+                    }
+                }
                 for child in 0..8 {
                     if node.is_child_empty(child) {
                         assert_eq!(mask & (1 << child), 0);
