@@ -105,18 +105,16 @@ impl Accel {
         let q = Vec3A::from(p);
         let min2 = min_useful * min_useful;
         let mut best2 = max_useful * max_useful;
-        // (node, squared distance to its box) still to visit; a depth-first search keeps at
-        // most 7 entries per level of the 8-wide tree.
-        let mut stack = [(0u32, 0.0f32); 256];
-        let mut len = 1;
-        while len > 0 {
-            len -= 1;
-            let (index, d2) = stack[len];
+        // (node, squared distance to its box) still to visit, depth first.
+        let mut stack = super::traverse::Stack::new();
+        stack.push_all(&[(0, 0.0)]); // the root
+        while let Some((index, d2)) = stack.pop() {
             if d2 >= best2 {
                 continue;
             }
             let node = &bvh.nodes[index as usize];
-            let pushed_from = len;
+            let mut inner = [(0u32, 0.0f32); 8];
+            let mut n = 0;
             let child_d2 = child_box_distances2(node, q);
             for (child, &cd2) in child_d2.iter().enumerate() {
                 if cd2 >= best2 || node.is_child_empty(child) {
@@ -133,20 +131,21 @@ impl Accel {
                             }
                         }
                     }
-                } else if len < stack.len() {
-                    stack[len] = (node.child_node_index(child), cd2);
-                    len += 1;
                 } else {
-                    // Deeper than any tree lucent builds: no ball, not a wrong one.
-                    return Err(NearTriangle::NONE);
+                    let index = node.child_node_index(child);
+                    super::traverse::prefetch(&bvh.nodes[index as usize]);
+                    inner[n] = (index, cd2);
+                    n += 1;
                 }
             }
             // The nearest child goes on top, so that it is searched first and shrinks the
             // radius that prunes the rest.
-            if let Some(nearest) =
-                (pushed_from..len).min_by(|&a, &b| stack[a].1.total_cmp(&stack[b].1))
-            {
-                stack.swap(nearest, len - 1);
+            if let Some(nearest) = (0..n).min_by(|&a, &b| inner[a].1.total_cmp(&inner[b].1)) {
+                inner.swap(nearest, n - 1);
+            }
+            if !stack.push_all(&inner[..n]) {
+                // Deeper than any tree lucent builds: no ball, not a wrong one.
+                return Err(NearTriangle::NONE);
             }
         }
         // Rounding of the coordinates' differences and of the squared sums: a few ulps of the

@@ -323,6 +323,15 @@ impl Accel {
         }
     }
 
+    /// Asks for the triangles of a leaf (primitive slots `first..first + count`) ahead of
+    /// their tests: traversal of a large mesh waits on memory.
+    #[inline(always)]
+    fn prefetch_leaf(&self, first: u32, count: u32) {
+        if let Some(leaf) = self.triangles.get(first as usize..(first + count) as usize) {
+            traverse::prefetch(leaf);
+        }
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
     }
@@ -387,10 +396,13 @@ impl Accel {
             }
         };
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
-        let slot = match traverse::closest(bvh, &node_ray, traversal.tmax, &mut test) {
-            Some(found) => found.map(|(slot, _)| slot),
-            None => self.obvhs_closest(bvh, traversal, &mut test),
-        };
+        let slot =
+            match traverse::closest(bvh, &node_ray, traversal.tmax, &mut test, |first, count| {
+                self.prefetch_leaf(first, count)
+            }) {
+                Some(found) => found.map(|(slot, _)| slot),
+                None => self.obvhs_closest(bvh, traversal, &mut test),
+            };
         // `best` holds the last accepted hit, which is the closest, since a hit is only
         // accepted if it is nearer than every one before it.
         slot.map(|slot| Hit {
@@ -498,7 +510,7 @@ impl Accel {
         };
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
         let complete = traverse::every(bvh, &node_ray, traversal.tmax, |slot| {
-            out.extend(crossing(slot, &mut keep));
+            out.extend(crossing(slot, &mut keep))
         });
         if !complete {
             out.clear();

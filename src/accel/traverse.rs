@@ -187,15 +187,16 @@ fn occupied_slots(meta: u64) -> u32 {
 }
 
 /// The traversal stack: (code, entry distance) pairs in a fixed array that is not cleared
-/// first (clearing 4 KB per ray cost more than the traversal of a small scene).
-struct Stack {
+/// first (clearing 4 KB per ray cost more than the traversal of a small scene). The clearance
+/// search keeps (node, squared distance) pairs on it.
+pub(super) struct Stack {
     entries: [MaybeUninit<(u32, f32)>; STACK],
     len: usize,
 }
 
 impl Stack {
     #[inline(always)]
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         Stack {
             entries: [const { MaybeUninit::uninit() }; STACK],
             len: 0,
@@ -204,7 +205,7 @@ impl Stack {
 
     /// Pushes the entries in order; false (and nothing pushed) if they do not fit.
     #[inline(always)]
-    fn push_all(&mut self, items: &[(u32, f32)]) -> bool {
+    pub(super) fn push_all(&mut self, items: &[(u32, f32)]) -> bool {
         let end = self.len + items.len();
         if end > STACK {
             return false;
@@ -217,7 +218,7 @@ impl Stack {
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<(u32, f32)> {
+    pub(super) fn pop(&mut self) -> Option<(u32, f32)> {
         self.len = self.len.checked_sub(1)?;
         // SAFETY: every entry below `len` was written by `push_all`.
         Some(unsafe { self.entries[self.len].assume_init() })
@@ -231,6 +232,28 @@ fn child_code(node: &CwBvhNode, child: usize) -> u32 {
         LEAF | (first << 2) | count
     } else {
         node.child_node_index(child)
+    }
+}
+
+/// Asks for the cache lines of `value` ahead of its use (its first, middle and last bytes: a
+/// node, 80 bytes, or a leaf, at most 3 triangles of 48, spans at most 3 lines; a no-op off
+/// x86-64). Stacked children are prefetched as they are found, so their loads overlap the
+/// work before they are visited.
+#[inline(always)]
+pub fn prefetch<T: ?Sized>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let size = std::mem::size_of_val(value);
+        let p = (value as *const T).cast::<i8>();
+        // SAFETY: prefetching never faults, and the addresses lie within `value`.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            if size > 64 {
+                _mm_prefetch::<_MM_HINT_T0>(p.add(size / 2));
+                _mm_prefetch::<_MM_HINT_T0>(p.add(size - 1));
+            }
+        }
     }
 }
 
@@ -264,6 +287,7 @@ pub fn closest(
     ray: &NodeRay,
     tmax: f32,
     mut test: impl FnMut(u32, f32) -> Option<f32>,
+    prefetch_leaf: impl Fn(u32, u32),
 ) -> Option<Option<(u32, f32)>> {
     let mut best_t = tmax;
     let mut best = None;
@@ -286,7 +310,13 @@ pub fn closest(
                     order[k] = order[k - 1];
                     k -= 1;
                 }
-                order[k] = (child_code(node, child), t);
+                let code = child_code(node, child);
+                if code & LEAF == 0 {
+                    prefetch(&bvh.nodes[code as usize]);
+                } else {
+                    prefetch_leaf((code & !LEAF) >> 2, code & 3);
+                }
+                order[k] = (code, t);
                 n += 1;
             }
             if n > 0 {
@@ -337,19 +367,32 @@ fn unordered(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32) -
     stack.push_all(&[(0, 0.0)]); // the root
     while let Some((index, _)) = stack.pop() {
         let node = &bvh.nodes[index as usize];
-        let (_, mut mask) = child_entries(node, ray, tmax);
-        while mask != 0 {
-            let child = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        let (_, mask) = child_entries(node, ray, tmax);
+        // Stack the inner nodes first and ask for their memory (they are visited later), then
+        // test the leaves.
+        let mut leaves = 0u32;
+        let mut rest = mask;
+        while rest != 0 {
+            let child = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
             if node.is_leaf(child) {
-                let (first, count) = node.child_primitives(child);
-                for slot in first..first + count {
-                    if visit(slot) {
-                        return true;
-                    }
+                leaves |= 1 << child;
+            } else {
+                let index = node.child_node_index(child);
+                prefetch(&bvh.nodes[index as usize]);
+                if !stack.push_all(&[(index, 0.0)]) {
+                    return false;
                 }
-            } else if !stack.push_all(&[(node.child_node_index(child), 0.0)]) {
-                return false;
+            }
+        }
+        while leaves != 0 {
+            let child = leaves.trailing_zeros() as usize;
+            leaves &= leaves - 1;
+            let (first, count) = node.child_primitives(child);
+            for slot in first..first + count {
+                if visit(slot) {
+                    return true;
+                }
             }
         }
     }
