@@ -91,8 +91,13 @@ impl NearTriangle {
 impl Accel {
     /// The radius of a ball around `p` that no triangle enters, at most `max_useful`, or
     /// Err(the triangle found) if some triangle lies within `min_useful` (the caller has no
-    /// use for a smaller ball, and the search stops as soon as it finds one). The radius is
-    /// shrunk by a bound on the rounding of the distances, so that it is conservative.
+    /// use for a smaller ball, and the search stops as soon as it finds one). The radius is a
+    /// lower bound on the distance, not the distance: a leaf whose box lies at least
+    /// `min_useful` away counts at its box's distance, without testing its triangles, since a
+    /// ball that reaches `min_useful` is all the caller needs and the triangles cost more than
+    /// the little radius they would add (the ball stays within a leaf's diagonal of the exact
+    /// one). Any triangle within `min_useful` is still found. The radius is shrunk by a bound
+    /// on the rounding of the distances, so that it is conservative.
     pub fn clearance(
         &self,
         p: Vec3,
@@ -121,6 +126,12 @@ impl Accel {
                     continue;
                 }
                 if node.is_leaf(child) {
+                    // No triangle of this leaf is nearer than its box, and none can make the
+                    // query fail: the box's distance is a valid, cheaper bound.
+                    if cd2 >= min2 {
+                        best2 = cd2;
+                        continue;
+                    }
                     let (first, count) = node.child_primitives(child);
                     for slot in first..first + count {
                         let t2 = triangle_distance2(q, &self.triangles[slot as usize]);
@@ -221,12 +232,27 @@ mod tests {
     }
 
     #[test]
-    fn clearance_is_the_distance_to_the_nearest_triangle() {
+    fn clearance_lies_within_a_leaf_diagonal_below_the_nearest_triangle() {
         let mesh = crate::geometry::mesh::Mesh::icosphere(3);
         let (positions, indices) = (&mesh.positions, &mesh.indices);
         let accel = Accel::build(positions, indices);
+        // Leaves beyond `min_useful` count at their boxes' distance, which no triangle in the
+        // box exceeds by more than the box's diagonal: the clearance lies within the largest
+        // leaf diagonal below the exact distance.
+        let bvh = accel.bvh.as_ref().unwrap();
+        let diagonal = bvh
+            .nodes
+            .iter()
+            .flat_map(|n| {
+                (0..8)
+                    .filter(|&c| !n.is_child_empty(c) && n.is_leaf(c))
+                    .map(|c| n.child_aabb(c).diagonal().length())
+            })
+            .fold(0.0f32, f32::max);
+        assert!(diagonal > 0.0 && diagonal < 0.5, "leaf diagonal {diagonal}");
         let mut sampler = Sampler::for_pixel(11, 0);
-        for _ in 0..100 {
+        let mut balls = 0;
+        for _ in 0..300 {
             let p = Vec3::new(
                 sampler.next_1d() * 3.0 - 1.5,
                 sampler.next_1d() * 3.0 - 1.5,
@@ -238,10 +264,13 @@ mod tests {
                 .fold(f32::INFINITY, f32::min)
                 .sqrt();
             match accel.clearance(p, 0.05, 10.0) {
-                Ok(r) => assert!(
-                    r <= exact && exact - r < 1e-5,
-                    "at {p}: clearance {r} against {exact}"
-                ),
+                Ok(r) => {
+                    assert!(
+                        r <= exact && exact - r <= diagonal + 1e-5,
+                        "at {p}: clearance {r} against {exact}"
+                    );
+                    balls += 1;
+                }
                 Err(near) => {
                     assert!(exact < 0.05 + 1e-5, "at {p}: none, but {exact} away");
                     // The triangle it names is the one that made the query fail, and no
@@ -253,11 +282,12 @@ mod tests {
                     assert!(!accel.is_within(near, p, exact * 0.999), "at {p}: {near:?}");
                 }
             }
-            // A cap below the distance is returned as it is.
-            if exact > 0.2 {
+            // A cap below every leaf's distance is returned as it is.
+            if exact > 0.1 + diagonal {
                 let r = accel.clearance(p, 0.05, 0.1).unwrap();
                 assert!(r <= 0.1 && r > 0.1 - 1e-5, "at {p}: capped clearance {r}");
             }
         }
+        assert!(balls > 200, "{balls} balls");
     }
 }
