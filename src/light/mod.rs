@@ -6,6 +6,7 @@ pub mod area;
 pub mod directional;
 pub mod environment;
 pub mod point;
+pub mod selection;
 pub mod spot;
 
 pub use area::AreaLight;
@@ -52,6 +53,11 @@ impl Light {
             Light::Area(l) => l.sample_li(p, u),
             Light::Environment(l) => l.sample_li(u),
         }
+    }
+
+    /// Whether the light lies at infinity (reached by directions, not points).
+    pub fn is_at_infinity(&self) -> bool {
+        matches!(self, Light::Directional(_) | Light::Environment(_))
     }
 
     /// Emitted power (luminance-weighted watts) for choosing among lights; lights at infinity

@@ -13,7 +13,6 @@ use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Transform, obj::load_obj};
 use crate::light::environment::{Emission, EnvironmentMap};
 use crate::light::{AreaLight, DirectionalLight, EnvironmentLight, Light, PointLight, SpotLight};
-use crate::math::Distribution1D;
 use glam::{Vec2, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -425,7 +424,8 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
     }
 
     let radius = Scene::bounding_radius(&geometry);
-    let light_distribution = (!lights.is_empty()).then(|| light_selection(&lights, radius));
+    let light_distribution =
+        (!lights.is_empty()).then(|| crate::light::selection::selection(&lights, radius));
     let accel = Accel::build(&geometry.positions, &geometry.indices);
     let cam = &desc.camera;
     let camera = Camera::new(
@@ -564,28 +564,4 @@ fn load_environment_map(path: &Path) -> Result<EnvironmentMap> {
         ));
     }
     Ok(EnvironmentMap::new(image.width, image.height, image.pixels))
-}
-
-/// Light selection probabilities: half in proportion to power, half uniform. Power alone
-/// starves small lights when a light at infinity is measured over a large scene (its power
-/// grows with the scene's area), giving them fireflies; the uniform half keeps every light's
-/// probability at least 1/(2N).
-fn light_selection(lights: &[Light], scene_radius: f32) -> Distribution1D {
-    let powers: Vec<f64> = lights
-        .iter()
-        .map(|l| l.power(scene_radius).max(0.0))
-        .collect();
-    let total: f64 = powers.iter().sum();
-    let n = lights.len() as f64;
-    let weights: Vec<f64> = powers
-        .iter()
-        .map(|p| {
-            if total > 0.0 {
-                0.5 / n + 0.5 * p / total
-            } else {
-                1.0 / n
-            }
-        })
-        .collect();
-    Distribution1D::new(&weights)
 }

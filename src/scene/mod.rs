@@ -204,7 +204,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
-    /// Chooses a light for next-event estimation, in proportion to power.
+    /// Chooses a light for next-event estimation (`light::selection`: lights at infinity one
+    /// share each, bounded lights one together, half by power within each group).
     pub light_distribution: Option<Distribution1D>,
     pub environment: Option<u32>,
     pub stats: LoadStats,
