@@ -94,6 +94,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     let options = RenderOptions {
         spp,
         seed: scene.film.seed,
+        sampler: scene.film.sampler,
     };
     let hidden = ProgressBar::hidden();
 
@@ -197,6 +198,7 @@ pub fn best_time(scene: &Scene, spp: u32, repeats: usize) -> (f64, f64) {
             RenderOptions {
                 spp,
                 seed: scene.film.seed,
+                sampler: scene.film.sampler,
             },
             &hidden,
         );
@@ -277,6 +279,7 @@ pub fn random_walk_timing(path: &std::path::Path, spp: u32) -> crate::Result<Opt
         RenderOptions {
             spp,
             seed: scene.film.seed,
+            sampler: scene.film.sampler,
         },
         &ProgressBar::hidden(),
     );

@@ -27,6 +27,7 @@ pub mod plan;
 pub mod profile;
 pub mod reference;
 pub mod render;
+pub mod sampler;
 pub mod scene;
 pub mod stats;
 pub mod system;

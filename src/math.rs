@@ -1,8 +1,6 @@
 //! Frames, warps from the unit square, tabulated distributions and the per-pixel random stream.
 
 use glam::{Vec2, Vec3};
-use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg32;
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 /// The measure a pdf is expressed in. Estimators divide only by densities of the same measure.
@@ -221,50 +219,7 @@ impl Distribution2D {
     }
 }
 
-/// SplitMix64's finalizer (Steele, Lea & Flood 2014): decorrelates neighbouring seeds.
-fn splitmix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A random stream, seeded from (scene seed, pixel index[, sample index]) alone, so an image
-/// does not depend on how pixels are spread over threads or samples over passes.
-pub struct Sampler {
-    rng: Pcg32,
-}
-
-impl Sampler {
-    pub fn for_pixel(seed: u64, pixel_index: u64) -> Self {
-        Sampler {
-            rng: Pcg32::seed_from_u64(splitmix64(
-                seed ^ pixel_index.wrapping_mul(0x9E37_79B9_7F4A_7C15),
-            )),
-        }
-    }
-
-    /// The stream of one sample of one pixel: sample `i` of a pixel draws the same numbers
-    /// whichever pass, process or machine renders it, so a render split into passes or sample
-    /// ranges is the same render.
-    pub fn for_sample(seed: u64, pixel_index: u64, sample_index: u32) -> Self {
-        let pixel = splitmix64(seed ^ pixel_index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        Sampler {
-            rng: Pcg32::seed_from_u64(splitmix64(
-                pixel ^ (sample_index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03),
-            )),
-        }
-    }
-
-    /// Uniform in [0, 1): the top 24 bits of a 32-bit draw, exactly representable in f32.
-    pub fn next_1d(&mut self) -> f32 {
-        (self.rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
-    }
-
-    pub fn next_2d(&mut self) -> Vec2 {
-        let x = self.next_1d();
-        Vec2::new(x, self.next_1d())
-    }
-}
+pub use crate::sampler::Sampler;
 
 #[cfg(test)]
 mod tests {
@@ -376,17 +331,6 @@ mod tests {
             }
         }
         assert!((sum / (n * n) as f64 - 1.0).abs() < 1e-5);
-    }
-
-    #[test]
-    fn sampler_is_in_unit_interval_and_reproducible() {
-        let mut a = Sampler::for_pixel(7, 42);
-        let mut b = Sampler::for_pixel(7, 42);
-        for _ in 0..10_000 {
-            let x = a.next_1d();
-            assert!((0.0..1.0).contains(&x));
-            assert_eq!(x.to_bits(), b.next_1d().to_bits());
-        }
     }
 
     #[test]

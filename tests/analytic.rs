@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{assert_matches, scene_from};
+use common::{assert_matches, render_sampled, scene_from};
 use glam::{Vec2, Vec3};
 use lucent::scene::Scene;
 use std::f64::consts::PI;
@@ -243,8 +243,9 @@ fn square_area_light_over_plane_matches_view_factor() {
     assert_matches(&scene, 128, &pixels, 1e-4, "square area light");
 }
 
-#[test]
-fn environment_map_over_plane_matches_texel_integral() {
+/// A floor under a 16×8 environment map with distinct texels (one bright), rotated 20°, and the
+/// floor pixels' expected radiance. The map stays alive with the scene's folder.
+fn environment_plane() -> (tempfile::TempDir, Scene, Expected) {
     // A 16×8 map with distinct texels; the plane's outgoing radiance is
     // (ρ/π)·Σ L_texel ∫_texel cos θ dω, with ∫ cos θ sin θ dθ dφ = Δφ·(sin²θ₁ − sin²θ₀)/2 for
     // texel rows above the horizon (8 rows put a row boundary exactly on it).
@@ -291,10 +292,69 @@ fn environment_map_over_plane_matches_texel_integral() {
         )
     })
     .collect();
+    (dir, scene, expected)
+}
+
+#[test]
+fn environment_map_over_plane_matches_texel_integral() {
+    let (_dir, scene, expected) = environment_plane();
     // Luminance-based map sampling leaves the blue channel's estimator heavy-tailed; at 256 spp
     // a pixel mean still fell 5.4σ out for one choice of streams, 1024 spp makes the means
     // Gaussian enough for the 5σ bound.
     assert_matches(&scene, 1024, &expected, 1e-5, "environment map");
+}
+
+/// The default sampler (scrambled Sobol points for the first dimensions) on the same scene:
+/// unbiased, since the mean over the floor pixels (independent of each other: each pixel has
+/// its own scramble) matches the texel integral within 5 standard errors of that mean, the
+/// error estimated from the pixels' spread; and it must take at least half the variance away
+/// from independent samples at 256 spp (measured: 11 to 100 times less per channel). With
+/// several hundred pixels per channel, the variance ratio's own relative error is below 10%,
+/// so 2× cannot be reached by chance.
+#[test]
+fn sobol_samples_are_unbiased_and_less_noisy_than_independent_ones() {
+    use lucent::sampler::SamplerKind;
+    let (_dir, scene, expected) = environment_plane();
+    assert_eq!(
+        scene.film.sampler,
+        SamplerKind::Sobol,
+        "the default sampler"
+    );
+    let spp = 256;
+    let errors = |sampler, seed| -> Vec<[f64; 3]> {
+        let image = render_sampled(&scene, spp, seed, 2, sampler);
+        expected
+            .iter()
+            .map(|&(x, y, e, _)| [0, 1, 2].map(|c| image.get(x, y)[c] as f64 / e[c] - 1.0))
+            .collect()
+    };
+    let n = expected.len() as f64;
+    assert!(n > 300.0, "{n} pixels");
+    let mut variance = [[0.0f64; 3]; 2];
+    for (k, sampler) in [SamplerKind::Sobol, SamplerKind::Independent]
+        .into_iter()
+        .enumerate()
+    {
+        let e = errors(sampler, 7);
+        for c in 0..3 {
+            let mean = e.iter().map(|p| p[c]).sum::<f64>() / n;
+            let var = e.iter().map(|p| (p[c] - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            variance[k][c] = var;
+            let se = (var / n).sqrt();
+            assert!(
+                mean.abs() <= 5.0 * se + 1e-5,
+                "{sampler:?}, channel {c}: mean relative error {mean:.2e} against its standard error {se:.2e}"
+            );
+        }
+    }
+    for c in 0..3 {
+        assert!(
+            variance[0][c] * 2.0 <= variance[1][c],
+            "channel {c}: Sobol variance {:.2e}, independent {:.2e}",
+            variance[0][c],
+            variance[1][c]
+        );
+    }
 }
 
 #[test]

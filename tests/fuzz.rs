@@ -182,7 +182,11 @@ fn exercise(path: &Path, bytes: &[u8]) -> bool {
     };
     let out = render(
         &scene,
-        RenderOptions { spp: 1, seed: 1 },
+        RenderOptions {
+            spp: 1,
+            seed: 1,
+            sampler: scene.film.sampler,
+        },
         &indicatif::ProgressBar::hidden(),
     );
     assert!(out.image.pixels.iter().all(|p| p.is_valid_radiance()));

@@ -151,7 +151,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let mut film = if a.resume {
         resume_film(&exr, &scene, seed, first, end)?
     } else {
-        Film::new(width, height, seed, scene.stats.scene_id, first)
+        Film::new(width, height, seed, scene.stats.scene_id, first).with_sampler(scene.film.sampler)
     };
     let outputs = Outputs {
         exr,

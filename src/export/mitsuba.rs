@@ -6,6 +6,7 @@
 //! |---|---|
 //! | `fov_deg`, vertical | `perspective` with `fov_axis = "y"` |
 //! | box pixel filter | `<rfilter type="box"/>` (Mitsuba's default is Gaussian) |
+//! | `film.sampler`, `sobol` (default) or `independent` | `independent`, Mitsuba's default, either way: the same expectation, so the harness's test holds; its noise and equal-error figures compare lucent's sampler with Mitsuba's default |
 //! | `max_depth` counts scattering events | `max_depth` counts path segments: lucent's + 1 |
 //! | roulette from `rr_start_depth` bounces, or off | `rr_depth` = lucent's + 1; off: `rr_depth` > `max_depth` |
 //! | the walk's interior events are not bounces | `volpathmis` counts them: `max_depth` = −1 with a translucent object |

@@ -301,7 +301,11 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         for seed in seeds {
             let image = render(
                 &scene,
-                RenderOptions { spp: o.spp, seed },
+                RenderOptions {
+                    spp: o.spp,
+                    seed,
+                    sampler: scene.film.sampler,
+                },
                 &indicatif::ProgressBar::hidden(),
             )
             .image;
@@ -366,6 +370,7 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
                 RenderOptions {
                     spp: spp_l,
                     seed: 21,
+                    sampler: scene.film.sampler,
                 },
                 &indicatif::ProgressBar::hidden(),
             )

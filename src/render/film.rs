@@ -24,6 +24,8 @@ pub struct Film {
     /// Samples whose radiance was NaN, infinite or negative, over all pixels.
     pub dropped: u64,
     pub seed: u64,
+    /// How its samples drew their random numbers (a film continues as it began).
+    pub sampler: crate::sampler::SamplerKind,
     /// Identifies the scene the film belongs to (see [`scene_id`]).
     pub scene: u64,
 }
@@ -49,8 +51,15 @@ impl Film {
             end: start,
             dropped: 0,
             seed,
+            sampler: crate::sampler::SamplerKind::default(),
             scene,
         }
+    }
+
+    /// The same film, its samples drawn as `sampler` says.
+    pub fn with_sampler(mut self, sampler: crate::sampler::SamplerKind) -> Film {
+        self.sampler = sampler;
+        self
     }
 
     /// How many samples of each pixel the film holds.
@@ -84,8 +93,8 @@ impl Film {
                     merged.width, merged.height, f.width, f.height
                 ));
             }
-            if f.seed != merged.seed || f.scene != merged.scene {
-                return Err("the films are of different scenes or seeds".into());
+            if f.seed != merged.seed || f.scene != merged.scene || f.sampler != merged.sampler {
+                return Err("the films are of different scenes, seeds or samplers".into());
             }
             if f.start != merged.end {
                 return Err(format!(
@@ -145,6 +154,7 @@ impl Film {
         put("lucent.samples.end", self.end.to_string());
         put("lucent.samples.dropped", self.dropped.to_string());
         put("lucent.seed", self.seed.to_string());
+        put("lucent.sampler", self.sampler.name().to_string());
         put("lucent.scene", format!("{:016x}", self.scene));
         let layer = Layer::new(
             (self.width as usize, self.height as usize),
@@ -244,6 +254,15 @@ impl Film {
         );
         film.end = end;
         film.dropped = dropped;
+        // Films written before samplers were recorded drew independent samples.
+        film.sampler = match text("lucent.sampler") {
+            Err(_) => crate::sampler::SamplerKind::Independent,
+            Ok(name) => crate::sampler::SamplerKind::from_name(&name).ok_or_else(|| {
+                bad(format!(
+                    "the attribute `lucent.sampler` names no sampler ({name})"
+                ))
+            })?,
+        };
         for (c, name) in CHANNELS.iter().enumerate() {
             let hi = channel(&format!("lucent.sum.{name}.hi"))?;
             let lo = channel(&format!("lucent.sum.{name}.lo"))?;

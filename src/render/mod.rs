@@ -32,6 +32,9 @@ const PASS_SECONDS: f64 = 2.0;
 pub struct RenderOptions {
     pub spp: u32,
     pub seed: u64,
+    /// How samples draw their random numbers (the scene's `film.sampler`, unless a caller
+    /// needs the other: a test whose tolerance assumes independent samples).
+    pub sampler: crate::sampler::SamplerKind,
 }
 
 impl RenderOptions {
@@ -39,6 +42,7 @@ impl RenderOptions {
         RenderOptions {
             spp: scene.film.spp,
             seed: scene.film.seed,
+            sampler: scene.film.sampler,
         }
     }
 }
@@ -158,8 +162,15 @@ fn render_pass<O: RayObserver + Send>(
                     }
                     let pixel_index = y as u64 * width as u64 + x as u64;
                     let mut sum = film.sums[pixel_index as usize];
+                    let scrambles = (film.sampler == crate::sampler::SamplerKind::Sobol)
+                        .then(|| crate::sampler::PixelScrambles::new(film.seed, pixel_index));
                     for s in first..last {
-                        let mut sampler = Sampler::for_sample(film.seed, pixel_index, s);
+                        let mut sampler = Sampler::for_render_sample_with(
+                            scrambles.as_ref(),
+                            film.seed,
+                            pixel_index,
+                            s,
+                        );
                         let jitter = sampler.next_2d();
                         let ray = scene
                             .camera
@@ -285,7 +296,8 @@ pub fn render_film(
 /// Renders samples `0..options.spp` on the current rayon pool (wrap the call in
 /// `ThreadPool::install` to choose the thread count). `progress` counts pixel samples.
 pub fn render(scene: &Scene, options: RenderOptions, progress: &ProgressBar) -> RenderOutput {
-    let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0);
+    let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0)
+        .with_sampler(options.sampler);
     let (stats, _) = render_film(
         scene,
         &mut film,
@@ -310,7 +322,8 @@ pub fn render_observed<O: RayObserver + Send>(
     make_observer: impl Fn() -> O + Sync,
 ) -> (RenderOutput, Vec<O>) {
     let start = Instant::now();
-    let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0);
+    let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0)
+        .with_sampler(options.sampler);
     let tiles = tiles(film.width, film.height);
     let (sums, mut stats, observers) = render_pass(
         scene,

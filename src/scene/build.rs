@@ -445,6 +445,7 @@ pub fn build_scene(desc: &SceneDesc, scene_path: &Path) -> Result<Scene> {
             spp: desc.film.spp,
             seed: desc.film.seed,
             exposure: desc.film.exposure,
+            sampler: desc.film.sampler,
         },
         integrator: IntegratorSettings {
             max_depth: desc.integrator.max_depth,

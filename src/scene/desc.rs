@@ -53,6 +53,10 @@ pub struct FilmDesc {
     /// Exposure of the PNG preview in stops (the EXR is never scaled).
     #[serde(default)]
     pub exposure: f32,
+    /// "sobol" (scrambled Sobol points for the first dimensions of every sample) or
+    /// "independent" (pseudo-random numbers only).
+    #[serde(default)]
+    pub sampler: crate::sampler::SamplerKind,
 }
 
 #[derive(Debug, Clone, Deserialize)]

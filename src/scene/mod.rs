@@ -91,6 +91,7 @@ pub struct FilmSettings {
     pub spp: u32,
     pub seed: u64,
     pub exposure: f32,
+    pub sampler: crate::sampler::SamplerKind,
 }
 
 /// Facts about the loaded scene that the render summary reports.

@@ -22,11 +22,29 @@ pub fn scene_from(dir: &Path, text: &str) -> Scene {
 }
 
 pub fn render_with(scene: &Scene, spp: u32, seed: u64, threads: usize) -> Image {
+    render_sampled(scene, spp, seed, threads, scene.film.sampler)
+}
+
+/// As `render_with`, with the samples drawn as `sampler` says whatever the scene states.
+pub fn render_sampled(
+    scene: &Scene,
+    spp: u32,
+    seed: u64,
+    threads: usize,
+    sampler: lucent::sampler::SamplerKind,
+) -> Image {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
-    pool.install(|| render(scene, RenderOptions { spp, seed }, &ProgressBar::hidden()).image)
+    pool.install(|| {
+        render(
+            scene,
+            RenderOptions { spp, seed, sampler },
+            &ProgressBar::hidden(),
+        )
+        .image
+    })
 }
 
 /// Compares a rendered region with expected values, at a tolerance derived from the render
@@ -35,6 +53,11 @@ pub fn render_with(scene: &Scene, spp: u32, seed: u64, threads: usize) -> Image 
 /// estimators here have noise roughly proportional to the value), and each pixel's mean must
 /// lie within 5 standard errors of the expected value; with a few thousand pixels, a Gaussian
 /// tail beyond 5σ (p ≈ 6e-7 each) makes a false failure rarer than 1 in 100 runs.
+/// The renders draw independent samples whatever the scene says: the per-pixel Gaussian bound
+/// needs every pixel's error to be near Gaussian with the pooled spread, which scrambled Sobol
+/// points do not give (their per-pixel variance differs from pixel to pixel by the integrand's
+/// smoothness there, and their tails are heavier relative to it); the default sampler has its
+/// own tests (`tests/analytic.rs`, the Sobol tests), against the mean over pixels.
 /// Where the caller knows a pixel's own jitter spread (relative σ of one sample), that variance
 /// is added to the pooled one for that pixel.
 /// `model_tolerance` adds a relative allowance for what the expected value itself cannot
@@ -51,8 +74,9 @@ pub fn assert_matches(
         "{what}: too few pixels selected ({})",
         pixels.len()
     );
-    let a = render_with(scene, spp, 1, 2);
-    let b = render_with(scene, spp, 2, 2);
+    let independent = lucent::sampler::SamplerKind::Independent;
+    let a = render_sampled(scene, spp, 1, 2, independent);
+    let b = render_sampled(scene, spp, 2, 2, independent);
     let mut rel_diff_sq = 0.0;
     let mut count = 0.0;
     for &(x, y, expected, _) in pixels {
@@ -125,7 +149,15 @@ pub fn assert_half_space_albedo(image: &Image, omega: [f64; 3]) {
 
 /// One render on the current thread pool, with its statistics.
 pub fn render_stats(scene: &Scene, spp: u32, seed: u64) -> RenderOutput {
-    render(scene, RenderOptions { spp, seed }, &ProgressBar::hidden())
+    render(
+        scene,
+        RenderOptions {
+            spp,
+            seed,
+            sampler: scene.film.sampler,
+        },
+        &ProgressBar::hidden(),
+    )
 }
 
 /// Runs the `lucent` binary with `args`: (exit code, stdout, stderr).

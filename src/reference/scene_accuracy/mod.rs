@@ -293,6 +293,7 @@ pub fn measure(
             RenderOptions {
                 spp: half,
                 seed: options.seed ^ (0x5eed_0000 + k),
+                sampler: reference_scene.film.sampler,
             },
             &ProgressBar::hidden(),
         );
@@ -341,6 +342,7 @@ pub fn measure(
                     RenderOptions {
                         spp: pilot_spp,
                         seed: options.seed ^ 0x9170,
+                        sampler: scene.film.sampler,
                     },
                     &ProgressBar::hidden(),
                 );
@@ -356,13 +358,21 @@ pub fn measure(
             let seed = |k: u64| options.seed.wrapping_add(1000 * (i as u64 + 1) + k);
             let a = render(
                 &scene,
-                RenderOptions { spp, seed: seed(1) },
+                RenderOptions {
+                    spp,
+                    seed: seed(1),
+                    sampler: scene.film.sampler,
+                },
                 &ProgressBar::hidden(),
             );
             progress.inc(1);
             let b = render(
                 &scene,
-                RenderOptions { spp, seed: seed(2) },
+                RenderOptions {
+                    spp,
+                    seed: seed(2),
+                    sampler: scene.film.sampler,
+                },
                 &ProgressBar::hidden(),
             );
             progress.inc(1);
