@@ -162,8 +162,11 @@ fn render_pass<O: RayObserver + Send>(
                     }
                     let pixel_index = y as u64 * width as u64 + x as u64;
                     let mut sum = film.sums[pixel_index as usize];
-                    let scrambles = (film.sampler == crate::sampler::SamplerKind::Sobol)
-                        .then(|| crate::sampler::PixelScrambles::new(film.seed, pixel_index));
+                    let scrambles = crate::sampler::PixelScrambles::for_kind(
+                        film.sampler,
+                        film.seed,
+                        pixel_index,
+                    );
                     for s in first..last {
                         let mut sampler = Sampler::for_render_sample_with(
                             scrambles.as_ref(),

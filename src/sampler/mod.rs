@@ -53,6 +53,11 @@ pub struct PixelScrambles {
 }
 
 impl PixelScrambles {
+    /// The pixel's scrambles if its samples are Sobol ones (`None`: independent samples).
+    pub fn for_kind(kind: SamplerKind, seed: u64, pixel_index: u64) -> Option<Self> {
+        (kind == SamplerKind::Sobol).then(|| PixelScrambles::new(seed, pixel_index))
+    }
+
     pub fn new(seed: u64, pixel_index: u64) -> Self {
         let pixel = (pixel_hash(seed ^ 0x50b0_1000, pixel_index) >> 32) as u32;
         PixelScrambles {
@@ -118,8 +123,7 @@ impl Sampler {
         pixel_index: u64,
         sample_index: u32,
     ) -> Self {
-        let scrambles =
-            (kind == SamplerKind::Sobol).then(|| PixelScrambles::new(seed, pixel_index));
+        let scrambles = PixelScrambles::for_kind(kind, seed, pixel_index);
         Sampler::for_render_sample_with(scrambles.as_ref(), seed, pixel_index, sample_index)
     }
 
