@@ -154,7 +154,7 @@ impl Sampler {
             let seeds = &q.scrambles.seeds[d as usize];
             return sobol::to_unit(sobol::sample_1d(q.index, seeds));
         }
-        (self.rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+        sobol::to_unit(self.rng.next_u32())
     }
 
     /// Two numbers uniform in [0, 1)²; within the Sobol dimensions, one stratified pair.

@@ -72,8 +72,9 @@ fn sobol1_reversed(index: u32) -> u32 {
         ^ SOBOL1_BYTES_REVERSED[3][b[3] as usize]
 }
 
-/// A 32-bit hash of two words (the finalizer of Wellons' lowbias32, "Prospecting for hash
-/// functions", 2018), for per-dimension seeds.
+/// A 32-bit hash of two words, for per-dimension seeds: a two-round multiply-xorshift mixer
+/// from Wellons' hash-prospector ("Prospecting for hash functions", 2018; the constants
+/// 0x21f0aaad and 0x735a2d97 with shifts 16, 15, 15, a lower-bias successor of lowbias32's).
 #[inline(always)]
 pub fn hash2(a: u32, b: u32) -> u32 {
     let mut x = a ^ b.wrapping_mul(0x9e37_79b9);
@@ -84,7 +85,8 @@ pub fn hash2(a: u32, b: u32) -> u32 {
     x ^ (x >> 15)
 }
 
-/// Fixed point to [0, 1): the top 24 bits, exactly representable in f32.
+/// A 32-bit word to [0, 1): its top 24 bits, exactly representable in f32 (the scrambled
+/// points' and the PCG stream's conversion alike).
 #[inline(always)]
 pub fn to_unit(x: u32) -> f32 {
     (x >> 8) as f32 * (1.0 / 16_777_216.0)
