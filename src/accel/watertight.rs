@@ -12,10 +12,15 @@ type Sheared = ([f32; 3], [f32; 3], [f32; 3], [f32; 3]);
 /// Per-ray set-up of the watertight test: the axis permutation and the shear (Woop et al.
 /// 2013, section 3).
 pub(super) struct WatertightRay {
-    origin: Vec3A,
-    /// The axis of the direction's largest component, which the permutation makes z.
-    kz: usize,
-    shear: Vec3A,
+    pub(super) origin: Vec3A,
+    /// The permuted axes (kx, ky, kz): kz is the axis of the direction's largest component.
+    pub(super) axes: [usize; 3],
+    pub(super) shear: Vec3A,
+    /// The lanes (kx, ky, kz) as a `vpermilps` control: with AVX the permutation is one
+    /// shuffle per vertex, not a branch on `kz` in every triangle test (which rays with
+    /// different dominant axes mispredict).
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    permutation: std::arch::x86_64::__m128i,
 }
 
 impl WatertightRay {
@@ -34,8 +39,13 @@ impl WatertightRay {
         let shear = Vec3A::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]);
         WatertightRay {
             origin: origin.into(),
-            kz,
+            axes: [kx, ky, kz],
             shear,
+            // SAFETY: SSE2 is part of x86-64.
+            #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+            permutation: unsafe {
+                std::arch::x86_64::_mm_setr_epi32(kx as i32, ky as i32, kz as i32, 3)
+            },
         }
     }
 
@@ -52,22 +62,28 @@ impl WatertightRay {
         // bits.
         // SAFETY: SSE and SSE2 are part of x86-64; the stores write 4 floats into [f32; 4].
         unsafe {
-            let rel = |p: Vec3A| __m128::from(p - self.origin);
+            // Each vertex relative to the origin, its axes permuted so that the direction's
+            // largest axis is z (lane i of the result is axis (kx, ky, kz)[i]).
+            #[cfg(target_feature = "avx")]
+            let rel = |p: Vec3A| _mm_permutevar_ps(__m128::from(p - self.origin), self.permutation);
+            #[cfg(not(target_feature = "avx"))]
+            let rel = |p: Vec3A| {
+                let q = __m128::from(p - self.origin);
+                match self.axes[2] {
+                    0 => _mm_shuffle_ps::<0b11_00_10_01>(q, q), // lanes (1, 2, 0, 3)
+                    1 => _mm_shuffle_ps::<0b11_01_00_10>(q, q), // lanes (2, 0, 1, 3)
+                    _ => q,
+                }
+            };
             let (a, b, c) = (rel(tri[0]), rel(tri[1]), rel(tri[2]));
-            // Transpose: x = (ax, bx, cx, cx), and so on (lane 3 is ignored).
+            // Transpose: qx = (ax, bx, cx, cx), and so on (lane 3 is ignored).
             let ab_lo = _mm_unpacklo_ps(a, b);
             let ab_hi = _mm_unpackhi_ps(a, b);
             let cc_lo = _mm_unpacklo_ps(c, c);
             let cc_hi = _mm_unpackhi_ps(c, c);
-            let x = _mm_movelh_ps(ab_lo, cc_lo);
-            let y = _mm_movehl_ps(cc_lo, ab_lo);
-            let z = _mm_movelh_ps(ab_hi, cc_hi);
-            // The permutation that makes the direction's largest axis z.
-            let (qx, qy, qz) = match self.kz {
-                0 => (y, z, x),
-                1 => (z, x, y),
-                _ => (x, y, z),
-            };
+            let qx = _mm_movelh_ps(ab_lo, cc_lo);
+            let qy = _mm_movehl_ps(cc_lo, ab_lo);
+            let qz = _mm_movelh_ps(ab_hi, cc_hi);
             let s = self.shear;
             let px = _mm_add_ps(qx, _mm_mul_ps(_mm_set1_ps(s.x), qz));
             let py = _mm_add_ps(qy, _mm_mul_ps(_mm_set1_ps(s.y), qz));
@@ -125,7 +141,7 @@ impl WatertightRay {
         // the components by kx, ky and kz at run time compiled to branches on every vertex.
         let sheared = |p: Vec3A| {
             let q = p - self.origin;
-            let q = match self.kz {
+            let q = match self.axes[2] {
                 0 => q.yzx(),
                 1 => q.zxy(),
                 _ => q,
