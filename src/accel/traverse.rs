@@ -321,6 +321,33 @@ pub fn closest(
         if current & LEAF == 0 {
             let node = &bvh.nodes[current as usize];
             let (entry, mut mask) = child_entries(node, ray, best_t);
+            // One or two children entered (most nodes below the top levels): no sort. The
+            // choices are the general case's, so the same child is visited first.
+            let prefetch_code = |code: u32| {
+                if code & LEAF == 0 {
+                    prefetch(&bvh.nodes[code as usize]);
+                } else {
+                    prefetch_leaf(code & !LEAF);
+                }
+            };
+            let rest = mask & mask.wrapping_sub(1);
+            if mask != 0 && rest & rest.wrapping_sub(1) == 0 {
+                let a = mask.trailing_zeros() as usize;
+                if rest == 0 {
+                    current = child_code(current, node, a);
+                    continue;
+                }
+                let b = rest.trailing_zeros() as usize;
+                // The nearer first; of equal entries the later slot, as the insertion below.
+                let (near, far) = if entry[a] < entry[b] { (a, b) } else { (b, a) };
+                let far_code = child_code(current, node, far);
+                prefetch_code(far_code);
+                if !stack.push_all(&[(far_code, entry[far])]) {
+                    return None;
+                }
+                current = child_code(current, node, near);
+                continue;
+            }
             // The hit children, nearest last (so the nearest is visited next and the rest are
             // pushed farthest first).
             let mut order = [(0u32, 0.0f32); 8];
@@ -335,11 +362,7 @@ pub fn closest(
                     k -= 1;
                 }
                 let code = child_code(current, node, child);
-                if code & LEAF == 0 {
-                    prefetch(&bvh.nodes[code as usize]);
-                } else {
-                    prefetch_leaf(code & !LEAF);
-                }
+                prefetch_code(code);
                 order[k] = (code, t);
                 n += 1;
             }
@@ -389,27 +412,14 @@ fn unordered(
     mut visit: impl FnMut(u32, &CwBvhNode, usize) -> bool,
 ) -> bool {
     let mut stack = Stack::new();
-    stack.push_all(&[(0, 0.0)]); // the root
-    while let Some((index, _)) = stack.pop() {
+    let mut index = 0u32; // the root
+    loop {
         let node = &bvh.nodes[index as usize];
         let (_, mask) = child_entries(node, ray, tmax);
-        // Stack the inner nodes first and ask for their memory (they are visited later), then
-        // test the leaves.
-        let mut leaves = 0u32;
-        let mut rest = mask;
-        while rest != 0 {
-            let child = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            if node.is_leaf(child) {
-                leaves |= 1 << child;
-            } else {
-                let index = node.child_node_index(child);
-                prefetch(&bvh.nodes[index as usize]);
-                if !stack.push_all(&[(index, 0.0)]) {
-                    return false;
-                }
-            }
-        }
+        // Test the leaves in slot order, then go on to the inner children: the last in slot
+        // order at once, the others stacked (and their memory asked for) in slot order.
+        let inner = mask & node.imask as u32;
+        let mut leaves = mask & !inner;
         while leaves != 0 {
             let child = leaves.trailing_zeros() as usize;
             leaves &= leaves - 1;
@@ -417,8 +427,26 @@ fn unordered(
                 return true;
             }
         }
+        if inner != 0 {
+            let last = 31 - inner.leading_zeros();
+            let mut rest = inner & !(1 << last);
+            while rest != 0 {
+                let child = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                let stacked = node.child_node_index(child);
+                prefetch(&bvh.nodes[stacked as usize]);
+                if !stack.push_all(&[(stacked, 0.0)]) {
+                    return false;
+                }
+            }
+            index = node.child_node_index(last as usize);
+            continue;
+        }
+        match stack.pop() {
+            Some((next, _)) => index = next,
+            None => return true,
+        }
     }
-    true
 }
 
 #[cfg(test)]
