@@ -6,7 +6,6 @@
 
 mod build;
 mod clearance;
-mod leaf;
 mod traverse;
 mod watertight;
 
@@ -65,9 +64,6 @@ pub struct Accel {
     triangles: Vec<[Vec3A; 3]>,
     /// BVH primitive slot to the scene's triangle index.
     scene_index: Vec<u32>,
-    /// Each leaf's triangles side by side, at node index × 8 + child slot, for the
-    /// closest-hit and shadow queries.
-    leaves: Vec<leaf::LeafBlock>,
     pub build_time: Duration,
 }
 
@@ -83,7 +79,6 @@ impl Accel {
                 bvh: None,
                 triangles: Vec::new(),
                 scene_index: Vec::new(),
-                leaves: Vec::new(),
                 build_time: start.elapsed(),
             };
         }
@@ -93,29 +88,27 @@ impl Accel {
         ReinsertionOptimizer::default().run(&mut bvh2, 0.05, None);
         let bvh = bvh2_to_cwbvh(&bvh2, 3, true, false);
         let scene_index = bvh.primitive_indices.clone();
-        let triangles: Vec<[Vec3A; 3]> = scene_index
+        let triangles = scene_index
             .iter()
             .map(|&i| {
                 let t = &tris[i as usize];
                 [t.v0, t.v1, t.v2]
             })
             .collect();
-        let leaves = leaf::leaf_blocks(&bvh, &triangles, &scene_index);
         Accel {
             bvh: Some(bvh),
             triangles,
             scene_index,
-            leaves,
             build_time: start.elapsed(),
         }
     }
 
-    /// Asks for the triangles of a leaf (node index × 8 + child slot) ahead of their tests:
-    /// traversal of a large mesh waits on memory.
+    /// Asks for the triangles of a leaf (primitive slots `first..first + count`) ahead of
+    /// their tests: traversal of a large mesh waits on memory.
     #[inline(always)]
-    fn prefetch_leaf(&self, leaf: u32) {
-        if let Some(block) = self.leaves.get(leaf as usize) {
-            traverse::prefetch(block);
+    fn prefetch_leaf(&self, first: u32, count: u32) {
+        if let Some(leaf) = self.triangles.get(first as usize..(first + count) as usize) {
+            traverse::prefetch(leaf);
         }
     }
 
@@ -168,47 +161,8 @@ impl Accel {
         let bvh = self.bvh.as_ref()?;
         let wr = WatertightRay::new(ray.origin, ray.dir);
         let (traversal, shift) = Self::obvhs_ray(ray);
-        // The last accepted hit, which is the closest, since a hit is only accepted if it is
-        // nearer than every one before it.
-        let mut best = None;
-        // Distances on the traversal's scale (true t + shift).
-        let test_leaf = |leaf: u32, tmax: f32| {
-            let block = &self.leaves[leaf as usize];
-            let hits = wr.intersect_block(block, ray.tmax, conservative, skip);
-            let lane = hits.nearest()?;
-            let t = hits.t[lane];
-            (t + shift < tmax).then(|| {
-                best = Some(Hit {
-                    t,
-                    triangle: block.triangle(lane),
-                    b1: hits.b1[lane],
-                    b2: hits.b2[lane],
-                });
-                t + shift
-            })
-        };
-        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
-        match traverse::closest(bvh, &node_ray, traversal.tmax, test_leaf, |leaf| {
-            self.prefetch_leaf(leaf)
-        }) {
-            Some(found) => found.and(best),
-            None => self.closest_by_obvhs(bvh, ray, skip, conservative),
-        }
-    }
-
-    /// The closest hit by obvhs's own traversal, for a tree deeper than lucent's traversal
-    /// stack, with `closest`'s skip and rounding rules.
-    #[cold]
-    fn closest_by_obvhs(
-        &self,
-        bvh: &CwBvh,
-        ray: &Ray,
-        skip: u32,
-        conservative: bool,
-    ) -> Option<Hit> {
-        let wr = WatertightRay::new(ray.origin, ray.dir);
-        let (traversal, shift) = Self::obvhs_ray(ray);
         let mut best = (0.0f32, 0.0f32, 0.0f32);
+        // Distances on the traversal's scale (true t + shift).
         let mut test = |slot: u32, tmax: f32| {
             if skip != u32::MAX && self.scene_index[slot as usize] == skip {
                 return None;
@@ -221,8 +175,17 @@ impl Accel {
                 _ => None,
             }
         };
-        let slot = self.obvhs_closest(bvh, traversal, &mut test)?;
-        Some(Hit {
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let slot =
+            match traverse::closest(bvh, &node_ray, traversal.tmax, &mut test, |first, count| {
+                self.prefetch_leaf(first, count)
+            }) {
+                Some(found) => found.map(|(slot, _)| slot),
+                None => self.obvhs_closest(bvh, traversal, &mut test),
+            };
+        // `best` holds the last accepted hit, which is the closest, since a hit is only
+        // accepted if it is nearer than every one before it.
+        slot.map(|slot| Hit {
             t: best.0,
             triangle: self.scene_index[slot as usize],
             b1: best.1,
@@ -276,14 +239,13 @@ impl Accel {
         let wr = WatertightRay::new(ray.origin, ray.dir);
         let (traversal, _) = Self::obvhs_ray(ray);
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
-        let blocks = |leaf: u32| {
-            wr.intersect_block(&self.leaves[leaf as usize], ray.tmax, true, u32::MAX)
-                .mask
-                != 0
+        let blocks = |slot: u32| {
+            wr.intersect(&self.triangles[slot as usize], ray.tmax)
+                .is_some()
         };
         traverse::occluded(bvh, &node_ray, traversal.tmax, blocks).unwrap_or_else(|| {
             !bvh.ray_traverse_miss(traversal, |_, id| {
-                if wr.intersect(&self.triangles[id], ray.tmax).is_some() {
+                if blocks(id as u32) {
                     0.0
                 } else {
                     f32::INFINITY

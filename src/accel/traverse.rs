@@ -20,8 +20,8 @@ use glam::Vec3A;
 use obvhs::cwbvh::{CwBvh, node::CwBvhNode};
 use std::mem::MaybeUninit;
 
-/// A stack entry's code: a node index, or (with this bit) a leaf's id, node index × 8 +
-/// child slot (the index of its triangles' block, see `accel::leaf`).
+/// A stack entry's code: a node index, or (with this bit) a leaf's first primitive slot
+/// shifted by 2 and its primitive count (1 to 3) in the low bits.
 const LEAF: u32 = 1 << 31;
 /// Entries on the traversal stack. Each level pushes at most 7, and lucent's trees are far
 /// shallower than 512 / 7 levels; a deeper one falls back to obvhs's traversal (`None`).
@@ -217,28 +217,6 @@ impl Stack {
         true
     }
 
-    /// Pushes the first `n` of `items` (n ≤ 8); false (and nothing pushed) if 8 do not fit.
-    /// All 8 are copied whatever `n` is: a copy of a variable count was a loop whose exit the
-    /// branch predictor missed about once per node (callgrind).
-    #[inline(always)]
-    pub(super) fn push_first(&mut self, items: &[(u32, f32); 8], n: usize) -> bool {
-        debug_assert!(n <= 8);
-        if self.len + 8 > STACK {
-            return false;
-        }
-        // SAFETY: entries len..len + 8 lie within the array (checked above), MaybeUninit<T>
-        // has T's layout, and `items` is a distinct array.
-        unsafe {
-            std::ptr::copy_nonoverlapping(
-                items.as_ptr(),
-                self.entries.as_mut_ptr().add(self.len).cast::<(u32, f32)>(),
-                8,
-            );
-        }
-        self.len += n;
-        true
-    }
-
     #[inline(always)]
     pub(super) fn pop(&mut self) -> Option<(u32, f32)> {
         self.len = self.len.checked_sub(1)?;
@@ -247,19 +225,19 @@ impl Stack {
     }
 }
 
-/// The stack code of child `child` of node `index`.
 #[inline(always)]
-fn child_code(index: u32, node: &CwBvhNode, child: usize) -> u32 {
+fn child_code(node: &CwBvhNode, child: usize) -> u32 {
     if node.is_leaf(child) {
-        LEAF | (index * 8 + child as u32)
+        let (first, count) = node.child_primitives(child);
+        LEAF | (first << 2) | count
     } else {
         node.child_node_index(child)
     }
 }
 
 /// Asks for the cache lines of `value` ahead of its use (its first, middle and last bytes: a
-/// node, 80 bytes, or a leaf's block of triangles, 160 bytes aligned to 32, spans at most 3
-/// lines; a no-op off x86-64). Stacked children are prefetched as they are found, so their loads overlap the
+/// node, 80 bytes, or a leaf, at most 3 triangles of 48, spans at most 3 lines; a no-op off
+/// x86-64). Stacked children are prefetched as they are found, so their loads overlap the
 /// work before they are visited.
 #[inline(always)]
 pub fn prefetch<T: ?Sized>(value: &T) {
@@ -270,20 +248,19 @@ pub fn prefetch<T: ?Sized>(value: &T) {
         let p = (value as *const T).cast::<i8>();
         // SAFETY: prefetching never faults, and the addresses lie within `value`.
         unsafe {
-            // Unconditionally: for a leaf the size is known only at run time, and a branch on
-            // it was mispredicted about once in four (callgrind); a repeated line costs less.
             _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.add(size / 2));
-            _mm_prefetch::<_MM_HINT_T0>(p.add(size.saturating_sub(1)));
+            if size > 64 {
+                _mm_prefetch::<_MM_HINT_T0>(p.add(size / 2));
+                _mm_prefetch::<_MM_HINT_T0>(p.add(size - 1));
+            }
         }
     }
 }
 
-/// Shadow-ray traversal: stops at the first leaf that `blocks` (given the leaf's id, node
-/// index × 8 + child slot). Children are visited in no particular order: most shadow rays
-/// are unblocked and visit every box they enter, so sorting would cost more than an early
-/// occluder saves. Returns Some(blocked), or None if the tree was too deep for the fixed
-/// stack.
+/// Shadow-ray traversal: stops at the first primitive that `blocks`. Children are visited in
+/// no particular order: most shadow rays are unblocked and visit every box they enter, so
+/// sorting would cost more than an early occluder saves. Returns Some(blocked), or None if
+/// the tree was too deep for the fixed stack.
 #[inline(always)]
 pub fn occluded(
     bvh: &CwBvh,
@@ -293,25 +270,24 @@ pub fn occluded(
 ) -> Option<bool> {
     let mut blocked = false;
     // `unordered` is false only when the stack overflowed, not when `blocks` stopped it.
-    unordered(bvh, ray, tmax, |index, _, child| {
-        blocked = blocks(index * 8 + child as u32);
+    unordered(bvh, ray, tmax, |slot| {
+        blocked = blocks(slot);
         blocked
     })
     .then_some(blocked)
 }
 
-/// Closest-hit traversal, nearest child first. `test(leaf, tmax)` intersects the triangles of
-/// leaf `leaf` (node index × 8 + child slot) and returns the distance of the nearest below
-/// `tmax` (distances on the scale of `ray`). Returns the leaf and distance of the closest
-/// hit below `tmax`, or `Some(None)` for a miss; `None` if the tree was too deep for the fixed
-/// stack (the caller then uses obvhs's traversal).
+/// Closest-hit traversal, nearest child first. `test(slot, tmax)` intersects BVH primitive `slot` and returns its
+/// distance if it is below `tmax` (distances on the scale of `ray`). Returns the slot and
+/// distance of the closest hit below `tmax`, or `Some(None)` for a miss; `None` if the tree was
+/// too deep for the fixed stack (the caller then uses obvhs's traversal).
 #[inline(always)]
 pub fn closest(
     bvh: &CwBvh,
     ray: &NodeRay,
     tmax: f32,
     mut test: impl FnMut(u32, f32) -> Option<f32>,
-    prefetch_leaf: impl Fn(u32),
+    prefetch_leaf: impl Fn(u32, u32),
 ) -> Option<Option<(u32, f32)>> {
     let mut best_t = tmax;
     let mut best = None;
@@ -321,33 +297,6 @@ pub fn closest(
         if current & LEAF == 0 {
             let node = &bvh.nodes[current as usize];
             let (entry, mut mask) = child_entries(node, ray, best_t);
-            // One or two children entered (most nodes below the top levels): no sort. The
-            // choices are the general case's, so the same child is visited first.
-            let prefetch_code = |code: u32| {
-                if code & LEAF == 0 {
-                    prefetch(&bvh.nodes[code as usize]);
-                } else {
-                    prefetch_leaf(code & !LEAF);
-                }
-            };
-            let rest = mask & mask.wrapping_sub(1);
-            if mask != 0 && rest & rest.wrapping_sub(1) == 0 {
-                let a = mask.trailing_zeros() as usize;
-                if rest == 0 {
-                    current = child_code(current, node, a);
-                    continue;
-                }
-                let b = rest.trailing_zeros() as usize;
-                // The nearer first; of equal entries the later slot, as the insertion below.
-                let (near, far) = if entry[a] < entry[b] { (a, b) } else { (b, a) };
-                let far_code = child_code(current, node, far);
-                prefetch_code(far_code);
-                if !stack.push_all(&[(far_code, entry[far])]) {
-                    return None;
-                }
-                current = child_code(current, node, near);
-                continue;
-            }
             // The hit children, nearest last (so the nearest is visited next and the rest are
             // pushed farthest first).
             let mut order = [(0u32, 0.0f32); 8];
@@ -361,21 +310,30 @@ pub fn closest(
                     order[k] = order[k - 1];
                     k -= 1;
                 }
-                let code = child_code(current, node, child);
-                prefetch_code(code);
+                let code = child_code(node, child);
+                if code & LEAF == 0 {
+                    prefetch(&bvh.nodes[code as usize]);
+                } else {
+                    prefetch_leaf((code & !LEAF) >> 2, code & 3);
+                }
                 order[k] = (code, t);
                 n += 1;
             }
             if n > 0 {
-                if !stack.push_first(&order, n - 1) {
+                if !stack.push_all(&order[..n - 1]) {
                     return None;
                 }
                 current = order[n - 1].0;
                 continue;
             }
-        } else if let Some(t) = test(current & !LEAF, best_t) {
-            best_t = t;
-            best = Some((current & !LEAF, t));
+        } else {
+            let first = (current & !LEAF) >> 2;
+            for slot in first..first + (current & 3) {
+                if let Some(t) = test(slot, best_t) {
+                    best_t = t;
+                    best = Some((slot, t));
+                }
+            }
         }
         // Next: the nearest stacked entry that starts before the closest hit.
         loop {
@@ -394,59 +352,51 @@ pub fn closest(
 /// order (for all-hits queries).  Returns false if the tree was too deep for the fixed stack.
 #[inline(always)]
 pub fn every(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32)) -> bool {
-    unordered(bvh, ray, tmax, |_, node, child| {
-        let (first, count) = node.child_primitives(child);
-        (first..first + count).for_each(&mut visit);
+    unordered(bvh, ray, tmax, |slot| {
+        visit(slot);
         false
     })
 }
 
-/// Visits the leaves whose child boxes the ray enters (as node index, node and child slot),
-/// depth first in slot order, until `visit` returns true. Returns false if the tree was too
-/// deep for the fixed stack (and traversal stopped there), true otherwise.
+/// Visits the primitive slots whose child boxes the ray enters, depth first in slot order,
+/// until `visit` returns true. Returns false if the tree was too deep for the fixed stack
+/// (and traversal stopped there), true otherwise.
 #[inline(always)]
-fn unordered(
-    bvh: &CwBvh,
-    ray: &NodeRay,
-    tmax: f32,
-    mut visit: impl FnMut(u32, &CwBvhNode, usize) -> bool,
-) -> bool {
+fn unordered(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32) -> bool) -> bool {
     let mut stack = Stack::new();
-    let mut index = 0u32; // the root
-    loop {
+    stack.push_all(&[(0, 0.0)]); // the root
+    while let Some((index, _)) = stack.pop() {
         let node = &bvh.nodes[index as usize];
         let (_, mask) = child_entries(node, ray, tmax);
-        // Test the leaves in slot order, then go on to the inner children: the last in slot
-        // order at once, the others stacked (and their memory asked for) in slot order.
-        let inner = mask & node.imask as u32;
-        let mut leaves = mask & !inner;
-        while leaves != 0 {
-            let child = leaves.trailing_zeros() as usize;
-            leaves &= leaves - 1;
-            if visit(index, node, child) {
-                return true;
-            }
-        }
-        if inner != 0 {
-            let last = 31 - inner.leading_zeros();
-            let mut rest = inner & !(1 << last);
-            while rest != 0 {
-                let child = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
-                let stacked = node.child_node_index(child);
-                prefetch(&bvh.nodes[stacked as usize]);
-                if !stack.push_all(&[(stacked, 0.0)]) {
+        // Stack the inner nodes first and ask for their memory (they are visited later), then
+        // test the leaves.
+        let mut leaves = 0u32;
+        let mut rest = mask;
+        while rest != 0 {
+            let child = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if node.is_leaf(child) {
+                leaves |= 1 << child;
+            } else {
+                let index = node.child_node_index(child);
+                prefetch(&bvh.nodes[index as usize]);
+                if !stack.push_all(&[(index, 0.0)]) {
                     return false;
                 }
             }
-            index = node.child_node_index(last as usize);
-            continue;
         }
-        match stack.pop() {
-            Some((next, _)) => index = next,
-            None => return true,
+        while leaves != 0 {
+            let child = leaves.trailing_zeros() as usize;
+            leaves &= leaves - 1;
+            let (first, count) = node.child_primitives(child);
+            for slot in first..first + count {
+                if visit(slot) {
+                    return true;
+                }
+            }
         }
     }
+    true
 }
 
 #[cfg(test)]

@@ -12,10 +12,11 @@ type Sheared = ([f32; 3], [f32; 3], [f32; 3], [f32; 3]);
 /// Per-ray set-up of the watertight test: the axis permutation and the shear (Woop et al.
 /// 2013, section 3).
 pub(super) struct WatertightRay {
-    pub(super) origin: Vec3A,
-    /// The permuted axes (kx, ky, kz): kz is the axis of the direction's largest component.
-    pub(super) axes: [usize; 3],
-    pub(super) shear: Vec3A,
+    origin: Vec3A,
+    /// The axis of the direction's largest component, which the permutation makes z.
+    #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx"))))]
+    kz: usize,
+    shear: Vec3A,
     /// The lanes (kx, ky, kz) as a `vpermilps` control: with AVX the permutation is one
     /// shuffle per vertex, not a branch on `kz` in every triangle test (which rays with
     /// different dominant axes mispredict).
@@ -39,7 +40,8 @@ impl WatertightRay {
         let shear = Vec3A::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]);
         WatertightRay {
             origin: origin.into(),
-            axes: [kx, ky, kz],
+            #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx"))))]
+            kz,
             shear,
             // SAFETY: SSE2 is part of x86-64.
             #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
@@ -69,7 +71,7 @@ impl WatertightRay {
             #[cfg(not(target_feature = "avx"))]
             let rel = |p: Vec3A| {
                 let q = __m128::from(p - self.origin);
-                match self.axes[2] {
+                match self.kz {
                     0 => _mm_shuffle_ps::<0b11_00_10_01>(q, q), // lanes (1, 2, 0, 3)
                     1 => _mm_shuffle_ps::<0b11_01_00_10>(q, q), // lanes (2, 0, 1, 3)
                     _ => q,
@@ -141,7 +143,7 @@ impl WatertightRay {
         // the components by kx, ky and kz at run time compiled to branches on every vertex.
         let sheared = |p: Vec3A| {
             let q = p - self.origin;
-            let q = match self.axes[2] {
+            let q = match self.kz {
                 0 => q.yzx(),
                 1 => q.zxy(),
                 _ => q,
