@@ -65,11 +65,6 @@ pub fn time_per_call_ns(iterations: usize, mut f: impl FnMut(usize) -> f64) -> f
     start.elapsed().as_secs_f64() * 1e9 / iterations as f64
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn time_parallel(rays: &[Ray], f: impl Fn(&Ray) -> bool + Sync) -> (Duration, usize) {
     let start = Instant::now();
     let hits = rays
@@ -143,7 +138,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     BenchReport {
         triangles: scene.accel.triangle_count(),
         threads: rayon::current_num_threads(),
-        bvh_build_ms: median(builds),
+        bvh_build_ms: crate::stats::median(builds),
         spp,
         render_seconds: best_render,
         render_rays,

@@ -27,6 +27,18 @@ impl Chi2Outcome {
     }
 }
 
+/// The median of `values` (the mean of the middle two for an even count; NaN if empty): the
+/// benchmarks' summary of repeated timings on a machine whose speed drifts.
+pub fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => values[n / 2],
+        _ => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+    }
+}
+
 /// Per-test significance that keeps the family-wise error at `family_alpha` over `tests`
 /// independent tests: 1 − (1 − α)^(1/n) (Šidák 1967).
 pub fn sidak_alpha(family_alpha: f64, tests: usize) -> f64 {
@@ -321,6 +333,13 @@ pub fn chi2_interval(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(Vec::new()).is_nan());
+    }
     use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
 
     #[test]

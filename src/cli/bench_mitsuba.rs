@@ -21,6 +21,10 @@ pub struct BenchMitsubaArgs {
     /// against.
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
     reference_spp: u32,
+    /// Rounds of the time-per-sample measurement: each times one more Mitsuba and one more
+    /// lucent render back to back; the ratio printed is the median round's.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    rounds: u32,
     /// The Python of a venv with Mitsuba 3 (default: $LUCENT_MITSUBA_PYTHON, then
     /// .venv-mitsuba/bin/python).
     #[arg(long)]
@@ -43,6 +47,7 @@ pub fn run(a: BenchMitsubaArgs) -> Result<()> {
         alpha: 0.01,
         seconds: a.seconds.clone(),
         reference_spp: a.reference_spp,
+        timing_rounds: a.rounds,
     };
     let scenes: Vec<&Path> = a.scenes.iter().map(Path::new).collect();
     let pairs = super::with_spinner("rendering each scene with Mitsuba 3 and lucent", || {

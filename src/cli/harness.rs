@@ -73,6 +73,7 @@ pub fn run(command: HarnessCommand) -> Result<ExitCode> {
         alpha: a.alpha,
         seconds: a.seconds.clone(),
         reference_spp: a.reference_spp,
+        timing_rounds: 1,
     };
     let report = super::with_spinner("rendering with Mitsuba 3 and lucent", || {
         lucent::harness::run(&a.scene, &a.out, &options)

@@ -35,6 +35,18 @@ pub struct HarnessOptions {
     pub seconds: Vec<f64>,
     /// Samples per pixel of the Mitsuba reference for the equal-time comparison.
     pub reference_spp: u32,
+    /// Rounds of the time-per-sample measurement (at least 1): each further round times one
+    /// more compiled Mitsuba render and one more lucent render back to back, so that a ratio
+    /// can be taken from renders a few seconds apart, not minutes.
+    pub timing_rounds: u32,
+}
+
+/// One round of the time-per-sample measurement: both renderers at the harness's spp, back
+/// to back (Mitsuba's render after a compiled warm-up in the same process).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct TimingRound {
+    pub lucent_seconds: f64,
+    pub mitsuba_seconds: f64,
 }
 
 /// One renderer at one wall-time budget.
@@ -80,6 +92,9 @@ pub struct HarnessReport {
     pub rows: Vec<Row>,
     /// The first method (path, or the random walk) against Mitsuba at equal wall times.
     pub equal_time: Vec<EqualTime>,
+    /// The first method's time per render against Mitsuba's, round by round (the first
+    /// round is the main renders').
+    pub timing: Vec<TimingRound>,
     pub reference_spp: u32,
 }
 
@@ -201,6 +216,61 @@ fn with_model(desc: &SceneDesc, model: ModelKind) -> SceneDesc {
     d
 }
 
+/// One Mitsuba 3 process: the renderer script run on an exported scene.
+struct MitsubaRunner<'a> {
+    python: &'a Path,
+    variant: &'a str,
+    script: &'a Path,
+    export_dir: &'a Path,
+}
+
+impl MitsubaRunner<'_> {
+    /// Renders the exported scene at `spp` once per seed in one process; returns the images,
+    /// each render's seconds and Mitsuba's version.
+    fn render(
+        &self,
+        spp: u32,
+        prefix: &str,
+        seeds: &[u64],
+    ) -> Result<(Vec<crate::image::Image>, Vec<f64>, String)> {
+        let (python, export_dir, script) = (self.python, self.export_dir, self.script);
+        let out = mitsuba_command(python, self.variant)
+            .arg(script)
+            .args([self.variant, "scene.xml", &spp.to_string(), prefix])
+            .args(seeds.iter().map(|s| s.to_string()))
+            .current_dir(export_dir)
+            .output()
+            .map_err(|e| Error::io(python, "could not run", e))?;
+        if !out.status.success() {
+            let last = last_line(&out.stderr);
+            return Err(Error::input(
+                &export_dir.join("scene.xml"),
+                "Mitsuba 3 render",
+                format!("Mitsuba failed: {}", last),
+                "check the exported scene.xml (or report the exporter's mistake)",
+            ));
+        }
+        let report: ScriptOutput = serde_json::from_slice(&out.stdout).map_err(|e| {
+            Error::input(
+                script,
+                "Mitsuba 3 render",
+                format!("unreadable report: {e}"),
+                SETUP,
+            )
+        })?;
+        let images = report
+            .renders
+            .iter()
+            .map(|r| crate::image::read_exr(&export_dir.join(&r.path)))
+            .collect::<Result<Vec<_>>>()?;
+        Ok((
+            images,
+            report.renders.iter().map(|r| r.seconds).collect(),
+            report.mitsuba,
+        ))
+    }
+}
+
 /// Runs the harness on the scene at `scene_path`, writing every image into `dir`.
 pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessReport> {
     crate::output::check_folder_destination(dir)?;
@@ -225,45 +295,13 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         std::path::absolute(&script).map_err(|e| Error::io(&script, "could not resolve", e))?;
 
     let seeds = [1u64, 2];
-    let mitsuba = |spp: u32,
-                   prefix: &str,
-                   seeds: &[u64]|
-     -> Result<(Vec<crate::image::Image>, Vec<f64>, String)> {
-        let out = mitsuba_command(&python, &o.variant)
-            .arg(&script)
-            .args([o.variant.as_str(), "scene.xml", &spp.to_string(), prefix])
-            .args(seeds.iter().map(|s| s.to_string()))
-            .current_dir(&export_dir)
-            .output()
-            .map_err(|e| Error::io(&python, "could not run", e))?;
-        if !out.status.success() {
-            let last = last_line(&out.stderr);
-            return Err(Error::input(
-                &export_dir.join("scene.xml"),
-                "Mitsuba 3 render",
-                format!("Mitsuba failed: {}", last),
-                "check the exported scene.xml (or report the exporter's mistake)",
-            ));
-        }
-        let report: ScriptOutput = serde_json::from_slice(&out.stdout).map_err(|e| {
-            Error::input(
-                &script,
-                "Mitsuba 3 render",
-                format!("unreadable report: {e}"),
-                SETUP,
-            )
-        })?;
-        let images = report
-            .renders
-            .iter()
-            .map(|r| crate::image::read_exr(&export_dir.join(&r.path)))
-            .collect::<Result<Vec<_>>>()?;
-        Ok((
-            images,
-            report.renders.iter().map(|r| r.seconds).collect(),
-            report.mitsuba,
-        ))
+    let runner = MitsubaRunner {
+        python: &python,
+        variant: &o.variant,
+        script: &script,
+        export_dir: &export_dir,
     };
+    let mitsuba = |spp: u32, prefix: &str, seeds: &[u64]| runner.render(spp, prefix, seeds);
     let (mitsuba_images, mitsuba_times, version) = mitsuba(o.spp, "mitsuba", &seeds)?;
     let mitsuba_seconds = mitsuba_times.iter().sum::<f64>() / mitsuba_times.len() as f64;
 
@@ -344,6 +382,24 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
             report,
         });
     }
+    let mut timing = vec![TimingRound {
+        lucent_seconds: rows[0].lucent_seconds_per_render,
+        mitsuba_seconds: rows[0].mitsuba_seconds_compiled,
+    }];
+    for _ in 1..o.timing_rounds {
+        let (_, times, _) = mitsuba(o.spp, "timing", &seeds)?;
+        let start = Instant::now();
+        let options = RenderOptions {
+            spp: o.spp,
+            seed: seeds[0],
+            sampler: scene.film.sampler,
+        };
+        render(&scene, options, &indicatif::ProgressBar::hidden());
+        timing.push(TimingRound {
+            lucent_seconds: start.elapsed().as_secs_f64(),
+            mitsuba_seconds: times.last().copied().unwrap_or(f64::NAN),
+        });
+    }
     let mut equal_time = Vec::new();
     if !o.seconds.is_empty() {
         let reference: [crate::image::Image; 2] = mitsuba(o.reference_spp, "reference", &[11, 12])?
@@ -411,6 +467,7 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         warnings: exported.warnings,
         rows,
         equal_time,
+        timing,
         reference_spp: o.reference_spp,
     })
 }

@@ -19,8 +19,12 @@ pub struct Pair {
     pub lucent_us_per_sample: f64,
     /// Mitsuba's time per sample once its kernels are compiled.
     pub mitsuba_us_per_sample: f64,
-    /// lucent's time per sample over Mitsuba's (below 1: lucent is faster).
+    /// lucent's time per sample over Mitsuba's (below 1: lucent is faster): the median over
+    /// the timing rounds of each round's ratio.
     pub time_per_sample_ratio: f64,
+    /// The smallest and largest round's ratio.
+    pub time_per_sample_ratio_range: (f64, f64),
+    pub timing_rounds: usize,
     /// Per wall-time budget: lucent's time to reach Mitsuba's error over Mitsuba's.
     pub time_to_equal_error: Vec<(f64, f64)>,
     /// Whether the two renderers' images agreed to their noise.
@@ -43,8 +47,25 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
         let report = run(scene, &out.join(&stem), o)?;
         let row = &report.rows[0];
         let samples = (pixels * row.spp as u64) as f64;
-        let lucent_us = 1e6 * row.lucent_seconds_per_render / samples;
-        let mitsuba_us = 1e6 * row.mitsuba_seconds_compiled / samples;
+        // Medians over the rounds: this machine's speed drifts between minutes, and each
+        // round's two renders are seconds apart.
+        let us = |f: fn(&super::TimingRound) -> f64| {
+            crate::stats::median(report.timing.iter().map(|r| 1e6 * f(r) / samples).collect())
+        };
+        let lucent_us = us(|r| r.lucent_seconds);
+        let mitsuba_us = us(|r| r.mitsuba_seconds);
+        let ratios: Vec<f64> = report
+            .timing
+            .iter()
+            .map(|r| r.lucent_seconds / r.mitsuba_seconds)
+            .collect();
+        let range = ratios
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &r| {
+                (lo.min(r), hi.max(r))
+            });
+        let timing_rounds = ratios.len();
+        let ratio = crate::stats::median(ratios);
         pairs.push(Pair {
             scene: scene.display().to_string(),
             integrator: report.integrator,
@@ -52,7 +73,9 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
             pixels,
             lucent_us_per_sample: lucent_us,
             mitsuba_us_per_sample: mitsuba_us,
-            time_per_sample_ratio: lucent_us / mitsuba_us,
+            time_per_sample_ratio: ratio,
+            time_per_sample_ratio_range: range,
+            timing_rounds,
             time_to_equal_error: report
                 .equal_time
                 .iter()
@@ -76,14 +99,25 @@ pub fn to_markdown(pairs: &[Pair]) -> String {
             .iter()
             .map(|(b, r)| format!("{r:.2} ({b} s)"))
             .collect();
+        let ratio = if p.timing_rounds > 1 {
+            format!(
+                "{:.2} ({:.2}–{:.2}, {} rounds)",
+                p.time_per_sample_ratio,
+                p.time_per_sample_ratio_range.0,
+                p.time_per_sample_ratio_range.1,
+                p.timing_rounds
+            )
+        } else {
+            format!("{:.2}", p.time_per_sample_ratio)
+        };
         s += &format!(
-            "| {} | {} / {} | {:.2} µs | {:.2} µs | {:.2} | {} | {} |\n",
+            "| {} | {} / {} | {:.2} µs | {:.2} µs | {} | {} | {} |\n",
             p.scene,
             p.method,
             p.integrator,
             p.lucent_us_per_sample,
             p.mitsuba_us_per_sample,
-            p.time_per_sample_ratio,
+            ratio,
             budgets.join(", "),
             if p.same_expectation {
                 "yes"
