@@ -4,7 +4,11 @@
 //! rendered by lucent's random walk and, if asked, by each diffusion model, against Mitsuba's
 //! volumetric path tracing of the same medium.
 
+mod mitsuba;
 pub mod paired;
+
+use mitsuba::MitsubaRunner;
+pub use mitsuba::find_python;
 
 use crate::compare::{self, Report};
 use crate::error::{Error, Result};
@@ -13,11 +17,7 @@ use crate::render::{RenderOptions, render};
 use crate::scene::desc::{MaterialDesc, SceneDesc};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
-
-/// The renderer script, shipped inside the binary so the harness runs from anywhere.
-const SCRIPT: &str = include_str!("../../scripts/mitsuba_render.py");
 
 /// How to set Mitsuba 3 up for lucent (what every "not installed" message tells).
 pub const SETUP: &str = "run scripts/setup-mitsuba from lucent's folder (it makes .venv-mitsuba: python3 -m venv .venv-mitsuba && .venv-mitsuba/bin/pip install mitsuba numpy, and installs Debian's libllvm19 for llvm_ad_rgb), or give --python";
@@ -119,92 +119,6 @@ fn error_against(image: &crate::image::Image, reference: &[crate::image::Image; 
     ((sq - noise).max(0.0) / n).sqrt() / (mean / n).max(1e-300)
 }
 
-/// The Python that has Mitsuba 3: `--python`, then $LUCENT_MITSUBA_PYTHON, then
-/// .venv-mitsuba/bin/python in the current folder; checked by importing Mitsuba and setting
-/// the variant.
-pub fn find_python(explicit: Option<&Path>, variant: &str) -> Result<PathBuf> {
-    let python = explicit
-        .map(Path::to_path_buf)
-        .or_else(|| std::env::var_os("LUCENT_MITSUBA_PYTHON").map(PathBuf::from))
-        .unwrap_or_else(|| PathBuf::from(".venv-mitsuba/bin/python"));
-    if !python.is_file() {
-        return Err(Error::input(
-            &python,
-            "Mitsuba 3",
-            "no Python with Mitsuba 3 is there",
-            SETUP,
-        ));
-    }
-    // Mitsuba runs in the export folder: the interpreter's path must not be relative. (Not
-    // canonicalized: a venv's python is a link that must keep its venv path.)
-    let python =
-        std::path::absolute(&python).map_err(|e| Error::io(&python, "could not resolve", e))?;
-    let out = mitsuba_command(&python, variant)
-        .args([
-            "-c",
-            &format!("import mitsuba as mi; mi.set_variant('{variant}'); print(mi.__version__)"),
-        ])
-        .output()
-        .map_err(|e| Error::io(&python, "could not run", e))?;
-    if !out.status.success() {
-        let last = last_line(&out.stderr);
-        return Err(Error::input(
-            &python,
-            "Mitsuba 3",
-            format!(
-                "importing Mitsuba with the {variant} variant failed: {}",
-                last
-            ),
-            SETUP,
-        ));
-    }
-    Ok(python)
-}
-
-/// A command running `python`, with DRJIT_LIBLLVM_PATH pointed at Debian's libLLVM 19 for the
-/// LLVM variants where it is not set (Mitsuba's JIT crashes with LLVM 15, which Debian 12
-/// installs by default).
-fn mitsuba_command(python: &Path, variant: &str) -> Command {
-    let mut c = Command::new(python);
-    if variant.starts_with("llvm") && std::env::var_os("DRJIT_LIBLLVM_PATH").is_none() {
-        for candidate in [
-            "/usr/lib/x86_64-linux-gnu/libLLVM-19.so.1",
-            "/usr/lib/x86_64-linux-gnu/libLLVM-19.so",
-            "/usr/lib/llvm-19/lib/libLLVM-19.so",
-            "/usr/lib/aarch64-linux-gnu/libLLVM-19.so.1",
-        ] {
-            if Path::new(candidate).is_file() {
-                c.env("DRJIT_LIBLLVM_PATH", candidate);
-                break;
-            }
-        }
-    }
-    c
-}
-
-/// The last non-empty line a failed Python process wrote (its exception).
-fn last_line(stderr: &[u8]) -> String {
-    let text = String::from_utf8_lossy(stderr);
-    text.lines()
-        .rev()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("no message")
-        .trim()
-        .to_string()
-}
-
-#[derive(serde::Deserialize)]
-struct ScriptRender {
-    seconds: f64,
-    path: String,
-}
-
-#[derive(serde::Deserialize)]
-struct ScriptOutput {
-    mitsuba: String,
-    renders: Vec<ScriptRender>,
-}
-
 /// The scene with every translucent material's model set to `model`.
 fn with_model(desc: &SceneDesc, model: ModelKind) -> SceneDesc {
     let mut d = desc.clone();
@@ -214,61 +128,6 @@ fn with_model(desc: &SceneDesc, model: ModelKind) -> SceneDesc {
         }
     }
     d
-}
-
-/// One Mitsuba 3 process: the renderer script run on an exported scene.
-struct MitsubaRunner<'a> {
-    python: &'a Path,
-    variant: &'a str,
-    script: &'a Path,
-    export_dir: &'a Path,
-}
-
-impl MitsubaRunner<'_> {
-    /// Renders the exported scene at `spp` once per seed in one process; returns the images,
-    /// each render's seconds and Mitsuba's version.
-    fn render(
-        &self,
-        spp: u32,
-        prefix: &str,
-        seeds: &[u64],
-    ) -> Result<(Vec<crate::image::Image>, Vec<f64>, String)> {
-        let (python, export_dir, script) = (self.python, self.export_dir, self.script);
-        let out = mitsuba_command(python, self.variant)
-            .arg(script)
-            .args([self.variant, "scene.xml", &spp.to_string(), prefix])
-            .args(seeds.iter().map(|s| s.to_string()))
-            .current_dir(export_dir)
-            .output()
-            .map_err(|e| Error::io(python, "could not run", e))?;
-        if !out.status.success() {
-            let last = last_line(&out.stderr);
-            return Err(Error::input(
-                &export_dir.join("scene.xml"),
-                "Mitsuba 3 render",
-                format!("Mitsuba failed: {}", last),
-                "check the exported scene.xml (or report the exporter's mistake)",
-            ));
-        }
-        let report: ScriptOutput = serde_json::from_slice(&out.stdout).map_err(|e| {
-            Error::input(
-                script,
-                "Mitsuba 3 render",
-                format!("unreadable report: {e}"),
-                SETUP,
-            )
-        })?;
-        let images = report
-            .renders
-            .iter()
-            .map(|r| crate::image::read_exr(&export_dir.join(&r.path)))
-            .collect::<Result<Vec<_>>>()?;
-        Ok((
-            images,
-            report.renders.iter().map(|r| r.seconds).collect(),
-            report.mitsuba,
-        ))
-    }
 }
 
 /// Runs the harness on the scene at `scene_path`, writing every image into `dir`.
@@ -289,7 +148,7 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
     let export_dir = dir.join("mitsuba");
     let exported = crate::export::mitsuba::export(&walk, &scene, scene_path, &export_dir, false)?;
     let script = dir.join("mitsuba_render.py");
-    crate::output::write_text_atomic(&script, SCRIPT)?;
+    crate::output::write_text_atomic(&script, mitsuba::SCRIPT)?;
     // Mitsuba runs in the export folder.
     let script =
         std::path::absolute(&script).map_err(|e| Error::io(&script, "could not resolve", e))?;
@@ -338,7 +197,7 @@ pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessR
         let start = Instant::now();
         for seed in seeds {
             let image = render(
-                &scene,
+                scene,
                 RenderOptions {
                     spp: o.spp,
                     seed,
