@@ -1,7 +1,7 @@
 //! `lucent bench`: BVH build time, the bare closest-hit and shadow throughput of the BVH on the
 //! renderer's own rays (recorded during a render), and the full renderer's rays per second.
 
-use crate::accel::{Accel, Ray};
+use crate::accel::{Accel, BuildMethod, Ray, TraversalCounts};
 use crate::integrator::RayObserver;
 use crate::render::{RenderOptions, render, render_observed};
 use crate::scene::Scene;
@@ -74,6 +74,21 @@ fn time_parallel(rays: &[Ray], f: impl Fn(&Ray) -> bool + Sync) -> (Duration, us
     (start.elapsed(), hits)
 }
 
+/// The renderer's own closest-hit and shadow rays of one render.
+fn record_rays(scene: &Scene, options: RenderOptions) -> (Vec<Ray>, Vec<Ray>) {
+    let (_, recorders) =
+        render_observed(scene, options, &ProgressBar::hidden(), RayRecorder::default);
+    let closest = recorders
+        .iter()
+        .flat_map(|r| r.closest.iter().copied())
+        .collect();
+    let shadow = recorders
+        .iter()
+        .flat_map(|r| r.shadow.iter().copied())
+        .collect();
+    (closest, shadow)
+}
+
 /// Runs the benchmark on the current rayon pool. `repeats` timed passes of each measurement;
 /// the best pass counts (the least disturbed by the rest of the machine).
 pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
@@ -93,17 +108,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     };
     let hidden = ProgressBar::hidden();
 
-    // The renderer's own rays, recorded once.
-    let (_, recorders) = render_observed(scene, options, &hidden, RayRecorder::default);
-    let closest: Vec<Ray> = recorders
-        .iter()
-        .flat_map(|r| r.closest.iter().copied())
-        .collect();
-    let shadow: Vec<Ray> = recorders
-        .iter()
-        .flat_map(|r| r.shadow.iter().copied())
-        .collect();
-    drop(recorders);
+    let (closest, shadow) = record_rays(scene, options);
 
     let mut best_render = f64::INFINITY;
     let mut render_rays = 0;
@@ -124,12 +129,13 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     }
     let (mut ploc_build, mut ploc_trace) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
-        let (b, t, _) = crate::accel::measure_ploc(
+        let ploc = Accel::build_with(
             &scene.geometry.positions,
             &scene.geometry.indices,
-            &closest,
+            BuildMethod::Ploc(obvhs::BvhBuildParams::medium_build()),
         );
-        ploc_build = ploc_build.min(b.as_secs_f64());
+        ploc_build = ploc_build.min(ploc.build_time.as_secs_f64());
+        let (t, _) = time_parallel(&closest, |r| ploc.intersect_by_obvhs(r).is_some());
         ploc_trace = ploc_trace.min(t.as_secs_f64());
     }
     let render_rps = render_rays as f64 / best_render;
@@ -302,41 +308,12 @@ pub struct ScalingRow {
 /// icospheres of each subdivision level, `rays` rays of each kind for every size, the best of
 /// `repeats` passes, on the current rayon pool.
 pub fn scaling(subdivisions: &[u32], rays: usize, repeats: usize) -> Vec<ScalingRow> {
-    use crate::math::Sampler;
-    use glam::Vec3;
     subdivisions
         .iter()
         .map(|&s| {
             let mesh = crate::geometry::Mesh::icosphere(s);
             let accel = Accel::build(&mesh.positions, &mesh.indices);
-            let side = (rays as f64).sqrt().ceil() as usize;
-            let eye = Vec3::new(0.0, 0.0, 3.0);
-            let primary: Vec<Ray> = (0..side * side)
-                .map(|i| {
-                    let (x, y) = ((i % side) as f32, (i / side) as f32);
-                    let u = 2.4 * ((x + 0.5) / side as f32 - 0.5);
-                    let v = 2.4 * ((y + 0.5) / side as f32 - 0.5);
-                    Ray::new(eye, (Vec3::new(u, v, 0.0) - eye).normalize(), f32::INFINITY)
-                })
-                .collect();
-            let inner: Vec<Ray> = primary
-                .iter()
-                .enumerate()
-                .filter_map(|(i, ray)| {
-                    let hit = accel.intersect(ray)?;
-                    let p = ray.at(hit.t);
-                    let n = p.normalize();
-                    let mut sampler = Sampler::for_pixel(7, i as u64);
-                    let z = 2.0 * sampler.next_1d() - 1.0;
-                    let phi = std::f32::consts::TAU * sampler.next_1d();
-                    let r = (1.0 - z * z).max(0.0).sqrt();
-                    let mut d = Vec3::new(r * phi.cos(), r * phi.sin(), z);
-                    if d.dot(n) > 0.0 {
-                        d = -d;
-                    }
-                    Some(Ray::new(p - n * 1e-4, d, f32::INFINITY))
-                })
-                .collect();
+            let (primary, inner) = sphere_rays(&accel, rays);
             let best = |rays: &[Ray]| {
                 (0..repeats.max(1))
                     .map(|_| time_parallel(rays, |r| accel.intersect(r).is_some()).0)
@@ -355,4 +332,143 @@ pub fn scaling(subdivisions: &[u32], rays: usize, repeats: usize) -> Vec<Scaling
             }
         })
         .collect()
+}
+
+/// About `rays` camera rays framing the unit sphere that `accel` holds (coherent), and from
+/// their hits rays in uniform random directions into it (incoherent, as a random walk's or a
+/// refraction's).
+fn sphere_rays(accel: &Accel, rays: usize) -> (Vec<Ray>, Vec<Ray>) {
+    use crate::math::Sampler;
+    use glam::Vec3;
+    let side = (rays as f64).sqrt().ceil() as usize;
+    let eye = Vec3::new(0.0, 0.0, 3.0);
+    let primary: Vec<Ray> = (0..side * side)
+        .map(|i| {
+            let (x, y) = ((i % side) as f32, (i / side) as f32);
+            let u = 2.4 * ((x + 0.5) / side as f32 - 0.5);
+            let v = 2.4 * ((y + 0.5) / side as f32 - 0.5);
+            Ray::new(eye, (Vec3::new(u, v, 0.0) - eye).normalize(), f32::INFINITY)
+        })
+        .collect();
+    let inner = primary
+        .iter()
+        .enumerate()
+        .filter_map(|(i, ray)| {
+            let hit = accel.intersect(ray)?;
+            let p = ray.at(hit.t);
+            let n = p.normalize();
+            let mut sampler = Sampler::for_pixel(7, i as u64);
+            let z = 2.0 * sampler.next_1d() - 1.0;
+            let phi = std::f32::consts::TAU * sampler.next_1d();
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let mut d = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+            if d.dot(n) > 0.0 {
+                d = -d;
+            }
+            Some(Ray::new(p - n * 1e-4, d, f32::INFINITY))
+        })
+        .collect();
+    (primary, inner)
+}
+
+/// One tree of `lucent bench --builds`, measured on one set of rays.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BuildRow {
+    pub method: String,
+    /// The rays: the scene's recorded ones, or the sphere's rays inside.
+    pub rays: String,
+    pub triangles: usize,
+    /// Median over the rounds.
+    pub build_ms: f64,
+    /// Best over the rounds.
+    pub closest_rays_per_second: f64,
+    pub shadow_rays_per_second: Option<f64>,
+    /// Per closest-hit ray (exact counts, the same on every run).
+    pub nodes_per_ray: f64,
+    pub triangles_per_ray: f64,
+}
+
+/// The trees `lucent bench --builds` compares: lucent's default, its builder without and with
+/// more reinsertion or smaller leaves, and obvhs's PLOC presets.
+pub fn build_methods() -> Vec<(&'static str, BuildMethod)> {
+    let sah = |reinsertion_batch_ratio, max_leaf_triangles| BuildMethod::BinnedSah {
+        reinsertion_batch_ratio,
+        max_leaf_triangles,
+    };
+    use obvhs::BvhBuildParams as P;
+    vec![
+        ("binned SAH, reinsertion 0.05 (default)", BuildMethod::DEFAULT),
+        ("binned SAH, no reinsertion", sah(0.0, 3)),
+        ("binned SAH, reinsertion 0.2", sah(0.2, 3)),
+        ("binned SAH, reinsertion 1.0", sah(1.0, 3)),
+        ("binned SAH, reinsertion 0.05, leaves <= 2", sah(0.05, 2)),
+        ("PLOC fast", BuildMethod::Ploc(P::fast_build())),
+        ("PLOC medium", BuildMethod::Ploc(P::medium_build())),
+        ("PLOC slow (pre-split)", BuildMethod::Ploc(P::slow_build())),
+        ("PLOC very slow (pre-split)", BuildMethod::Ploc(P::very_slow_build())),
+    ]
+}
+
+/// Build time against traversal speed (issue 14: "build quality, measured traversal gain
+/// against build time"): every tree of [`build_methods`] over `scene`'s triangles on the
+/// renderer's recorded rays (`spp` samples), and over an icosphere of `sphere_subdivisions`
+/// on rays inside it, traced by lucent's traversal. The trees take turns in each of `rounds`
+/// rounds, so that the machine's drift falls on all alike.
+pub fn builds(
+    scene: &Scene,
+    spp: u32,
+    sphere_subdivisions: u32,
+    rounds: usize,
+) -> Vec<BuildRow> {
+    let options = RenderOptions {
+        spp,
+        seed: scene.film.seed,
+        sampler: scene.film.sampler,
+    };
+    let (closest, shadow) = record_rays(scene, options);
+    let sphere = crate::geometry::Mesh::icosphere(sphere_subdivisions);
+    let (_, inner) = sphere_rays(&Accel::build(&sphere.positions, &sphere.indices), 1 << 17);
+    let sets = [
+        ("scene", &scene.geometry.positions, &scene.geometry.indices, closest, shadow),
+        ("sphere inside", &sphere.positions, &sphere.indices, inner, Vec::new()),
+    ];
+    let methods = build_methods();
+    let mut rows = Vec::new();
+    for (set, positions, indices, closest, shadow) in &sets {
+        let mut builds = vec![Vec::new(); methods.len()];
+        let mut best = vec![(f64::INFINITY, f64::INFINITY); methods.len()];
+        let mut counts = vec![TraversalCounts::default(); methods.len()];
+        for round in 0..rounds.max(1) {
+            for (m, (_, method)) in methods.iter().enumerate() {
+                let accel = Accel::build_with(positions, indices, *method);
+                builds[m].push(accel.build_time.as_secs_f64() * 1e3);
+                let (t, _) = time_parallel(closest, |r| accel.intersect(r).is_some());
+                best[m].0 = best[m].0.min(t.as_secs_f64());
+                if !shadow.is_empty() {
+                    let (t, _) = time_parallel(shadow, |r| accel.occluded(r));
+                    best[m].1 = best[m].1.min(t.as_secs_f64());
+                }
+                if round == 0 {
+                    for r in closest {
+                        accel.intersect_counted(r, &mut counts[m]);
+                    }
+                }
+            }
+        }
+        for (m, (name, _)) in methods.iter().enumerate() {
+            let n = closest.len().max(1) as f64;
+            rows.push(BuildRow {
+                method: name.to_string(),
+                rays: set.to_string(),
+                triangles: indices.len(),
+                build_ms: crate::stats::median(std::mem::take(&mut builds[m])),
+                closest_rays_per_second: closest.len() as f64 / best[m].0,
+                shadow_rays_per_second: (!shadow.is_empty())
+                    .then(|| shadow.len() as f64 / best[m].1),
+                nodes_per_ray: counts[m].nodes as f64 / n,
+                triangles_per_ray: counts[m].triangles as f64 / n,
+            });
+        }
+    }
+    rows
 }

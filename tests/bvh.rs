@@ -188,3 +188,34 @@ fn traversal_agrees_with_obvhs_on_axis_parallel_rays_and_rays_from_surfaces() {
         "{hits} hits, {blocked} blocked"
     );
 }
+
+/// Every tree `lucent bench --builds` compares finds the brute-force closest hit, and the
+/// counted search finds the same one as the renderer's, having tested at least the triangle
+/// it reports.
+#[test]
+fn every_benchmarked_tree_finds_the_closest_hit() {
+    let (p, idx) = test_geometry();
+    let rays = random_rays(3_000, 17);
+    for (name, method) in lucent::bench::build_methods() {
+        let accel = Accel::build_with(&p, &idx, method);
+        let mut counts = lucent::accel::TraversalCounts::default();
+        let mut hits = 0;
+        for ray in &rays {
+            let brute = brute_force_hits(&p, &idx, ray);
+            let before = counts;
+            let counted = accel.intersect_counted(ray, &mut counts);
+            assert_eq!(counted, accel.intersect(ray), "{name}: {ray:?}");
+            assert_eq!(
+                counted.map(|h| h.t),
+                brute.first().map(|h| h.t),
+                "{name}: {ray:?}"
+            );
+            if counted.is_some() {
+                hits += 1;
+                assert!(counts.nodes > before.nodes && counts.triangles > before.triangles);
+            }
+            assert_eq!(accel.occluded(ray), !brute.is_empty(), "{name}: {ray:?}");
+        }
+        assert!(hits > 500, "{name}: {hits} hits");
+    }
+}

@@ -58,6 +58,37 @@ fn obvhs_triangles(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Triangle> {
         .collect()
 }
 
+/// How [`Accel::build_with`] builds the tree.
+#[derive(Clone, Copy, Debug)]
+pub enum BuildMethod {
+    /// lucent's binned SAH builder ([`build`]), then obvhs's reinsertion optimizer (Meister &
+    /// Bittner 2018's batched reinsertion; none at ratio 0) over that fraction of the nodes,
+    /// converted to the CwBvh with at most `max_leaf_triangles` (1 to 3) per leaf.
+    BinnedSah {
+        reinsertion_batch_ratio: f32,
+        max_leaf_triangles: u32,
+    },
+    /// obvhs's own builder (PLOC, Meister & Bittner 2018) with one of its presets. Its build
+    /// is quadratic where neighbouring merge costs tie (`docs/upstream/obvhs-0.4-bugs.md`), and
+    /// its `pre_split` presets reference a triangle more than once: for the benchmark only.
+    Ploc(obvhs::BvhBuildParams),
+}
+
+impl BuildMethod {
+    /// The renderer's choice: reinsertion at the batch ratio of obvhs's `medium` preset.
+    pub const DEFAULT: BuildMethod = BuildMethod::BinnedSah {
+        reinsertion_batch_ratio: 0.05,
+        max_leaf_triangles: 3,
+    };
+}
+
+/// What a closest-hit search did: nodes whose children it tested, and triangle tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TraversalCounts {
+    pub nodes: u64,
+    pub triangles: u64,
+}
+
 pub struct Accel {
     bvh: Option<CwBvh>,
     /// Triangle vertices in BVH primitive order, so traversal reads them sequentially.
@@ -73,6 +104,11 @@ impl Accel {
     /// preset, and converts it to obvhs's CwBvh (at most 3 triangles per leaf, children in
     /// traversal order). No triangle is referenced twice, so all-hits queries see each once.
     pub fn build(positions: &[Vec3], indices: &[[u32; 3]]) -> Accel {
+        Accel::build_with(positions, indices, BuildMethod::DEFAULT)
+    }
+
+    /// Builds with the given method (`lucent bench --builds` compares them).
+    pub fn build_with(positions: &[Vec3], indices: &[[u32; 3]], method: BuildMethod) -> Accel {
         let start = Instant::now();
         if indices.is_empty() {
             return Accel {
@@ -83,10 +119,23 @@ impl Accel {
             };
         }
         let tris = obvhs_triangles(positions, indices);
-        let boxes: Vec<_> = tris.iter().map(|t| t.aabb()).collect();
-        let mut bvh2 = build::build_bvh2(&boxes);
-        ReinsertionOptimizer::default().run(&mut bvh2, 0.05, None);
-        let bvh = bvh2_to_cwbvh(&bvh2, 3, true, false);
+        let bvh = match method {
+            BuildMethod::BinnedSah {
+                reinsertion_batch_ratio,
+                max_leaf_triangles,
+            } => {
+                let boxes: Vec<_> = tris.iter().map(|t| t.aabb()).collect();
+                let mut bvh2 = build::build_bvh2(&boxes);
+                if reinsertion_batch_ratio > 0.0 {
+                    ReinsertionOptimizer::default().run(&mut bvh2, reinsertion_batch_ratio, None);
+                }
+                bvh2_to_cwbvh(&bvh2, max_leaf_triangles.clamp(1, 3), true, false)
+            }
+            BuildMethod::Ploc(params) => {
+                let mut core = Duration::ZERO;
+                obvhs::cwbvh::builder::build_cwbvh_from_tris(&tris, params, &mut core)
+            }
+        };
         let scene_index = bvh.primitive_indices.clone();
         let triangles = scene_index
             .iter()
@@ -144,7 +193,7 @@ impl Accel {
 
     /// The closest hit in (0, tmax), beyond the rounding error of t.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, u32::MAX, true)
+        self.closest(ray, u32::MAX, true, &mut ())
     }
 
     /// The closest hit in (0, tmax) on any triangle but `skip` (a scene triangle index),
@@ -154,10 +203,21 @@ impl Accel {
     /// units), a tenth of a free path at σt = 1e4 mm⁻¹, and would be skipped unattenuated by
     /// every walk that starts at a wall; and a scattering point next to a wall must meet it.
     pub fn intersect_skipping(&self, ray: &Ray, skip: u32) -> Option<Hit> {
-        self.closest(ray, skip, false)
+        self.closest(ray, skip, false, &mut ())
     }
 
-    fn closest(&self, ray: &Ray, skip: u32, conservative: bool) -> Option<Hit> {
+    /// As [`Accel::intersect`], counting the nodes and triangles the search tests.
+    pub fn intersect_counted(&self, ray: &Ray, counts: &mut TraversalCounts) -> Option<Hit> {
+        self.closest(ray, u32::MAX, true, counts)
+    }
+
+    fn closest(
+        &self,
+        ray: &Ray,
+        skip: u32,
+        conservative: bool,
+        counter: &mut impl traverse::Counter,
+    ) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let wr = WatertightRay::new(ray.origin, ray.dir);
         let (traversal, shift) = Self::obvhs_ray(ray);
@@ -177,9 +237,14 @@ impl Accel {
         };
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
         let slot =
-            match traverse::closest(bvh, &node_ray, traversal.tmax, &mut test, |first, count| {
-                self.prefetch_leaf(first, count)
-            }) {
+            match traverse::closest(
+                bvh,
+                &node_ray,
+                traversal.tmax,
+                &mut test,
+                |first, count| self.prefetch_leaf(first, count),
+                counter,
+            ) {
                 Some(found) => found.map(|(slot, _)| slot),
                 None => self.obvhs_closest(bvh, traversal, &mut test),
             };
@@ -300,56 +365,6 @@ impl Accel {
         }
         merge_coincident_hits(ray, out);
     }
-}
-
-/// For the benchmark's choice of builder: builds obvhs's own CwBvh (its PLOC builder, `medium`
-/// preset) over the same triangles and traces `rays` for their closest hits with the same
-/// watertight test. Returns (build time, trace time, hits).
-pub fn measure_ploc(
-    positions: &[Vec3],
-    indices: &[[u32; 3]],
-    rays: &[Ray],
-) -> (Duration, Duration, usize) {
-    use rayon::prelude::*;
-    let start = Instant::now();
-    let tris = obvhs_triangles(positions, indices);
-    let mut core = Duration::ZERO;
-    let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
-        &tris,
-        obvhs::BvhBuildParams::medium_build(),
-        &mut core,
-    );
-    let ordered: Vec<[Vec3A; 3]> = bvh
-        .primitive_indices
-        .iter()
-        .map(|&i| {
-            [
-                tris[i as usize].v0,
-                tris[i as usize].v1,
-                tris[i as usize].v2,
-            ]
-        })
-        .collect();
-    let build = start.elapsed();
-    let start = Instant::now();
-    let hits = rays
-        .par_chunks(4096)
-        .map(|chunk| {
-            chunk
-                .iter()
-                .filter(|ray| {
-                    let wr = WatertightRay::new(ray.origin, ray.dir);
-                    let mut hit = RayHit::none();
-                    let (traversal, shift) = Accel::obvhs_ray(ray);
-                    bvh.ray_traverse(traversal, &mut hit, |_, id| {
-                        wr.intersect(&ordered[id], ray.tmax)
-                            .map_or(f32::INFINITY, |h| h.0 + shift)
-                    })
-                })
-                .count()
-        })
-        .sum();
-    (build, start.elapsed(), hits)
 }
 
 /// Sorts hits by t and merges those closer than a relative 1e-6 of the segment's scale: one

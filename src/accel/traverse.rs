@@ -277,6 +277,24 @@ pub fn occluded(
     .then_some(blocked)
 }
 
+/// What a traversal reports as it goes: a no-op for the renderer (`()`, compiled away), counts
+/// for the benchmark.
+pub trait Counter {
+    fn node(&mut self) {}
+    fn triangle(&mut self) {}
+}
+
+impl Counter for () {}
+
+impl Counter for super::TraversalCounts {
+    fn node(&mut self) {
+        self.nodes += 1;
+    }
+    fn triangle(&mut self) {
+        self.triangles += 1;
+    }
+}
+
 /// Closest-hit traversal, nearest child first. `test(slot, tmax)` intersects BVH primitive `slot` and returns its
 /// distance if it is below `tmax` (distances on the scale of `ray`). Returns the slot and
 /// distance of the closest hit below `tmax`, or `Some(None)` for a miss; `None` if the tree was
@@ -288,6 +306,7 @@ pub fn closest(
     tmax: f32,
     mut test: impl FnMut(u32, f32) -> Option<f32>,
     prefetch_leaf: impl Fn(u32, u32),
+    counter: &mut impl Counter,
 ) -> Option<Option<(u32, f32)>> {
     let mut best_t = tmax;
     let mut best = None;
@@ -296,6 +315,7 @@ pub fn closest(
     loop {
         if current & LEAF == 0 {
             let node = &bvh.nodes[current as usize];
+            counter.node();
             let (entry, mut mask) = child_entries(node, ray, best_t);
             // The hit children, nearest last (so the nearest is visited next and the rest are
             // pushed farthest first).
@@ -329,6 +349,7 @@ pub fn closest(
         } else {
             let first = (current & !LEAF) >> 2;
             for slot in first..first + (current & 3) {
+                counter.triangle();
                 if let Some(t) = test(slot, best_t) {
                     best_t = t;
                     best = Some((slot, t));

@@ -23,6 +23,12 @@ pub struct BenchArgs {
     /// 1,310,720 triangles, the same coherent and incoherent rays on each.
     #[arg(long)]
     scaling: bool,
+    /// Measure instead build time against traversal speed: lucent's builder with more or
+    /// less reinsertion and smaller leaves, and obvhs's PLOC presets, on the scene's recorded
+    /// rays and on rays inside a 327,680-triangle icosphere (`--repeats` rounds, trees in
+    /// turn).
+    #[arg(long, conflicts_with = "scaling")]
+    builds: bool,
 }
 
 #[derive(Args)]
@@ -38,6 +44,9 @@ pub struct BenchTranslucentArgs {
 pub fn run(a: BenchArgs) -> Result<()> {
     if a.scaling {
         return run_scaling(&a);
+    }
+    if a.builds {
+        return run_builds(&a);
     }
     let scene = load_scene(&a.scene)?;
     let pool = thread_pool(a.threads)?;
@@ -95,6 +104,55 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "obvhs PLOC CwBvh       build {:.1} ms, closest hit {:.2} Mrays/s on the same rays (lucent builds with binned SAH)",
         r.ploc_build_ms,
         r.ploc_closest_rays_per_second / 1e6
+    );
+    Ok(())
+}
+
+fn run_builds(a: &BenchArgs) -> Result<()> {
+    let scene = load_scene(&a.scene)?;
+    let pool = thread_pool(a.threads)?;
+    let rows = pool.install(|| lucent::bench::builds(&scene, a.spp, 7, a.repeats as usize));
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&rows).expect("a report of numbers serializes")
+        );
+        return Ok(());
+    }
+    let mut set = "";
+    for r in &rows {
+        if r.rays != set {
+            set = &r.rays;
+            out!(
+                "{} ({} triangles):\n{:<42} {:>10} {:>14} {:>14} {:>10} {:>10}",
+                if set == "scene" {
+                    format!("{}, recorded rays", a.scene.display())
+                } else {
+                    "icosphere, rays inside".to_string()
+                },
+                r.triangles,
+                "tree",
+                "build ms",
+                "closest Mr/s",
+                "shadow Mr/s",
+                "nodes/ray",
+                "tris/ray"
+            );
+        }
+        out!(
+            "{:<42} {:>10.1} {:>14.2} {:>14} {:>10.2} {:>10.2}",
+            r.method,
+            r.build_ms,
+            r.closest_rays_per_second / 1e6,
+            r.shadow_rays_per_second
+                .map_or("-".to_string(), |s| format!("{:.2}", s / 1e6)),
+            r.nodes_per_ray,
+            r.triangles_per_ray
+        );
+    }
+    out!(
+        "(build: median of {0} rounds; rays per second: best of {0}; nodes and triangles tested per closest-hit ray: exact)",
+        a.repeats
     );
     Ok(())
 }
