@@ -302,6 +302,9 @@ pub struct ScalingRow {
     /// Rays from those hits in uniform random directions into the sphere (incoherent, as a
     /// random walk's or a refraction's).
     pub inner_ns_per_ray: f64,
+    /// Nodes and triangles tested per ray (exact counts), camera rays and rays inside.
+    pub primary_counts_per_ray: (f64, f64),
+    pub inner_counts_per_ray: (f64, f64),
 }
 
 /// Per-ray cost against mesh size (issue 14's target: at most 2× from 10k to 1M triangles):
@@ -324,11 +327,21 @@ pub fn scaling(subdivisions: &[u32], rays: usize, repeats: usize) -> Vec<Scaling
                     / rays.len().max(1) as f64
                     * rayon::current_num_threads() as f64
             };
+            let per_ray = |rays: &[Ray]| {
+                let mut counts = TraversalCounts::default();
+                for r in rays {
+                    accel.intersect_counted(r, &mut counts);
+                }
+                let n = rays.len().max(1) as f64;
+                (counts.nodes as f64 / n, counts.triangles as f64 / n)
+            };
             ScalingRow {
                 triangles: accel.triangle_count(),
                 build_ms: accel.build_time.as_secs_f64() * 1e3,
                 primary_ns_per_ray: best(&primary),
                 inner_ns_per_ray: best(&inner),
+                primary_counts_per_ray: per_ray(&primary),
+                inner_counts_per_ray: per_ray(&inner),
             }
         })
         .collect()

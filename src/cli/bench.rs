@@ -169,28 +169,38 @@ fn run_scaling(a: &BenchArgs) -> Result<()> {
         return Ok(());
     }
     out!(
-        "{:>10} {:>10} {:>16} {:>10} {:>16} {:>10}",
+        "{:>10} {:>10} {:>14} {:>8} {:>12} {:>14} {:>8} {:>12}",
         "triangles",
         "build ms",
         "camera ns/ray",
         "× first",
+        "nodes, tris",
         "inner ns/ray",
-        "× first"
+        "× first",
+        "nodes, tris"
     );
     let first = &rows[0];
     for r in &rows {
         out!(
-            "{:>10} {:>10.1} {:>16.1} {:>10.2} {:>16.1} {:>10.2}",
+            "{:>10} {:>10.1} {:>14.1} {:>8.2} {:>12} {:>14.1} {:>8.2} {:>12}",
             r.triangles,
             r.build_ms,
             r.primary_ns_per_ray,
             r.primary_ns_per_ray / first.primary_ns_per_ray,
+            format!(
+                "{:.1}, {:.1}",
+                r.primary_counts_per_ray.0, r.primary_counts_per_ray.1
+            ),
             r.inner_ns_per_ray,
-            r.inner_ns_per_ray / first.inner_ns_per_ray
+            r.inner_ns_per_ray / first.inner_ns_per_ray,
+            format!(
+                "{:.1}, {:.1}",
+                r.inner_counts_per_ray.0, r.inner_counts_per_ray.1
+            )
         );
     }
     out!(
-        "(ns per ray per thread: wall time × threads / rays; best of {} passes)",
+        "(ns per ray per thread: wall time × threads / rays; best of {} passes; nodes and triangles tested per ray: exact)",
         a.repeats
     );
     Ok(())
