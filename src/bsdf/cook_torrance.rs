@@ -117,8 +117,7 @@ impl CookTorrance {
         };
         BsdfSample::reflection(
             wi,
-            |wi| self.eval(wo, wi),
-            |wi| self.pdf(wo, wi),
+            |wi| (self.eval(wo, wi), self.pdf(wo, wi)),
             LobeFlags::GLOSSY.union(LobeFlags::DIFFUSE),
         )
     }

@@ -7,7 +7,7 @@
 //! whose lobes f32 directions resolve reliably (as pbrt-v4's EffectivelySmooth).
 
 use super::fresnel::{Fresnel, fresnel_dielectric, refract};
-use super::microfacet::Microfacet;
+use super::microfacet::{Microfacet, MicrofacetTerms};
 use super::{BsdfSample, LobeFlags, TransportMode};
 use crate::color::Rgb;
 use crate::math::Measure;
@@ -27,30 +27,44 @@ impl GgxReflection {
         self.distribution.max_alpha() < SMOOTH_ALPHA
     }
 
-    /// Walter 2007 eq. 20: f = F(wo·h) G D / (4 |cos θo cos θi|); wo, wi above the surface.
-    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+    /// The half vector of a reflection above the surface and the microfacet terms there;
+    /// None where the model has no glossy lobe for the pair.
+    fn geometry(&self, wo: Vec3, wi: Vec3) -> Option<(Vec3, MicrofacetTerms)> {
         if self.is_smooth() || wo.z <= 0.0 || wi.z <= 0.0 {
-            return Rgb::BLACK;
+            return None;
         }
         let h = (wo + wi).normalize_or_zero();
         if h == Vec3::ZERO {
-            return Rgb::BLACK;
+            return None;
         }
-        let d = self.distribution.d(h);
-        let g = self.distribution.g(wo, wi, self.correlated);
-        self.fresnel.eval(wo.dot(h)) * (d * g / (4.0 * wo.z * wi.z))
+        Some((h, self.distribution.terms(wo, wi, h, self.correlated)))
+    }
+
+    /// Walter 2007 eq. 20: f = F(wo·h) G D / (4 |cos θo cos θi|); wo, wi above the surface.
+    fn value(&self, wo: Vec3, wi: Vec3, h: Vec3, t: &MicrofacetTerms) -> Rgb {
+        self.fresnel.eval(wo.dot(h)) * (t.d * t.g / (4.0 * wo.z * wi.z))
     }
 
     /// Visible-normal density over the reflection Jacobian 1/(4 wo·h) (Walter 2007 eq. 14).
+    fn density(wo: Vec3, h: Vec3, t: &MicrofacetTerms) -> f32 {
+        t.d_visible_wo / (4.0 * wo.dot(h))
+    }
+
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        self.geometry(wo, wi)
+            .map_or(Rgb::BLACK, |(h, t)| self.value(wo, wi, h, &t))
+    }
+
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if self.is_smooth() || wo.z <= 0.0 || wi.z <= 0.0 {
-            return 0.0;
-        }
-        let h = (wo + wi).normalize_or_zero();
-        if h == Vec3::ZERO {
-            return 0.0;
-        }
-        self.distribution.d_visible(wo, h) / (4.0 * wo.dot(h))
+        self.geometry(wo, wi)
+            .map_or(0.0, |(h, t)| Self::density(wo, h, &t))
+    }
+
+    /// `eval` and `pdf` together, sharing the half vector and the microfacet terms.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        self.geometry(wo, wi).map_or((Rgb::BLACK, 0.0), |(h, t)| {
+            (self.value(wo, wi, h, &t), Self::density(wo, h, &t))
+        })
     }
 
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
@@ -65,12 +79,7 @@ impl GgxReflection {
         }
         let h = self.distribution.sample_visible(wo, u);
         let wi = 2.0 * wo.dot(h) * h - wo;
-        BsdfSample::reflection(
-            wi,
-            |wi| self.eval(wo, wi),
-            |wi| self.pdf(wo, wi),
-            LobeFlags::GLOSSY,
-        )
+        BsdfSample::reflection(wi, |wi| self.eval_pdf(wo, wi), LobeFlags::GLOSSY)
     }
 }
 
@@ -80,6 +89,15 @@ pub struct GgxDielectric {
     /// Relative index η_inside/η_outside; +z is outside.
     pub eta: f32,
     pub correlated: bool,
+}
+
+/// What a rough dielectric's value and density of one pair of directions share.
+struct DielectricGeometry {
+    m: Vec3,
+    etap: f32,
+    reflect: bool,
+    fresnel: f32,
+    terms: MicrofacetTerms,
 }
 
 /// The generalized half vector of Walter 2007 eq. 16 (reflection: ωo + ωi; refraction:
@@ -114,19 +132,28 @@ impl GgxDielectric {
         self.distribution.max_alpha() < SMOOTH_ALPHA || (self.eta - 1.0).abs() < 1e-3
     }
 
+    /// The generalized half vector of the pair, η', whether it is a reflection, the Fresnel
+    /// reflectance there and the microfacet terms; None where the model has no lobe for it.
+    fn geometry(&self, wo: Vec3, wi: Vec3) -> Option<DielectricGeometry> {
+        if self.is_smooth() {
+            return None;
+        }
+        let (m, etap, reflect) = half_vector(wo, wi, self.eta)?;
+        Some(DielectricGeometry {
+            m,
+            etap,
+            reflect,
+            fresnel: fresnel_dielectric(wo.dot(m), self.eta),
+            terms: self.distribution.terms(wo, wi, m, self.correlated),
+        })
+    }
+
     /// Walter 2007 eq. 20 (reflection) and eq. 21 (transmission); transmitted radiance is
     /// divided by η'² (their eq. 21 is for importance).
-    pub fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
-        if self.is_smooth() {
-            return Rgb::BLACK;
-        }
-        let Some((m, etap, reflect)) = half_vector(wo, wi, self.eta) else {
-            return Rgb::BLACK;
-        };
-        let f = fresnel_dielectric(wo.dot(m), self.eta);
-        let d = self.distribution.d(m);
-        let g = self.distribution.g(wo, wi, self.correlated);
-        if reflect {
+    fn value(wo: Vec3, wi: Vec3, mode: TransportMode, k: &DielectricGeometry) -> Rgb {
+        let (m, etap, f) = (k.m, k.etap, k.fresnel);
+        let (d, g) = (k.terms.d, k.terms.g);
+        if k.reflect {
             return Rgb::splat(d * g * f / (4.0 * wo.z * wi.z).abs());
         }
         let denom = (wi.dot(m) + wo.dot(m) / etap).powi(2) * wi.z * wo.z;
@@ -139,21 +166,32 @@ impl GgxDielectric {
 
     /// Visible normals of ωo, chosen for reflection with probability F, with the Jacobians of
     /// Walter 2007 eqs. 14 and 17.
-    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if self.is_smooth() {
-            return 0.0;
-        }
-        let Some((m, etap, reflect)) = half_vector(wo, wi, self.eta) else {
-            return 0.0;
-        };
-        let r = fresnel_dielectric(wo.dot(m), self.eta);
-        let dv = self.distribution.d_visible(wo, m);
-        if reflect {
+    fn density(wo: Vec3, wi: Vec3, k: &DielectricGeometry) -> f32 {
+        let (m, etap, r, dv) = (k.m, k.etap, k.fresnel, k.terms.d_visible_wo);
+        if k.reflect {
             dv / (4.0 * wo.dot(m).abs()) * r
         } else {
             let denom = (wi.dot(m) + wo.dot(m) / etap).powi(2);
             dv * wi.dot(m).abs() / denom * (1.0 - r)
         }
+    }
+
+    pub fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
+        self.geometry(wo, wi)
+            .map_or(Rgb::BLACK, |k| Self::value(wo, wi, mode, &k))
+    }
+
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        self.geometry(wo, wi)
+            .map_or(0.0, |k| Self::density(wo, wi, &k))
+    }
+
+    /// `eval` and `pdf` together, sharing the half vector, the Fresnel term and the
+    /// microfacet terms.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        self.geometry(wo, wi).map_or((Rgb::BLACK, 0.0), |k| {
+            (Self::value(wo, wi, mode, &k), Self::density(wo, wi, &k))
+        })
     }
 
     pub fn sample(
@@ -184,8 +222,7 @@ impl GgxDielectric {
             }
             (wi, LobeFlags::TRANSMISSION, etap)
         };
-        let pdf = self.pdf(wo, wi);
-        let f = self.eval(wo, wi, mode);
+        let (f, pdf) = self.eval_pdf(wo, wi, mode);
         if !(pdf > 0.0) || !f.is_finite() {
             return None;
         }

@@ -101,6 +101,17 @@ pub enum Microfacet {
     Beckmann(super::beckmann::Beckmann),
 }
 
+/// What [`Microfacet::terms`] computes.
+#[derive(Clone, Copy, Debug)]
+pub struct MicrofacetTerms {
+    /// D(m).
+    pub d: f32,
+    /// G(wo, wi), separable or height-correlated.
+    pub g: f32,
+    /// D_wo(m), the density of the normals `wo` sees.
+    pub d_visible_wo: f32,
+}
+
 impl From<Ggx> for Microfacet {
     fn from(g: Ggx) -> Self {
         Microfacet::Ggx(g)
@@ -147,12 +158,37 @@ impl Microfacet {
     /// A direction below the surface sees the normals that its negation sees, as in
     /// `sample_visible`.
     pub fn d_visible(&self, w: Vec3, m: Vec3) -> f32 {
+        Self::visible(self.g1(w), w, m, self.d(m))
+    }
+
+    /// D_w(m) from G1(w) and D(m).
+    fn visible(g1: f32, w: Vec3, m: Vec3, d: f32) -> f32 {
         let cos = w.z.abs();
         if cos == 0.0 {
             return 0.0;
         }
         let w_up = if w.z < 0.0 { -w } else { w };
-        self.g1(w) * w_up.dot(m).max(0.0) * self.d(m) / cos
+        g1 * w_up.dot(m).max(0.0) * d / cos
+    }
+
+    /// D(m), G(wo, wi) and D_wo(m) together, for a model's value and density of one pair of
+    /// directions: each of D, Λ(wo) and Λ(wi) is computed once, with the same operations as
+    /// [`Microfacet::d`], [`Microfacet::g`] and [`Microfacet::d_visible`], so the results
+    /// are theirs to the bit.
+    pub fn terms(&self, wo: Vec3, wi: Vec3, m: Vec3, correlated: bool) -> MicrofacetTerms {
+        let d = self.d(m);
+        let (lambda_o, lambda_i) = (self.lambda(wo), self.lambda(wi));
+        let g1_o = 1.0 / (1.0 + lambda_o);
+        let g = if correlated {
+            1.0 / (1.0 + lambda_o + lambda_i)
+        } else {
+            g1_o * (1.0 / (1.0 + lambda_i))
+        };
+        MicrofacetTerms {
+            d,
+            g,
+            d_visible_wo: Self::visible(g1_o, wo, m, d),
+        }
     }
 
     /// A visible normal for `w` (either side), facing +z.

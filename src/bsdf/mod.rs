@@ -85,23 +85,22 @@ pub struct BsdfSample {
 }
 
 impl BsdfSample {
-    /// A sampled reflection above the surface, with the model's own f and pdf for it; None
-    /// if it fell below the horizon or where the pdf vanishes.
+    /// A sampled reflection above the surface, with the model's own f and pdf for it (`f_pdf`
+    /// gives both); None if it fell below the horizon or where the pdf vanishes.
     pub fn reflection(
         wi_local: Vec3,
-        f: impl FnOnce(Vec3) -> Rgb,
-        pdf: impl FnOnce(Vec3) -> f32,
+        f_pdf: impl FnOnce(Vec3) -> (Rgb, f32),
         lobe: LobeFlags,
     ) -> Option<BsdfSample> {
         if wi_local.z <= 0.0 {
             return None;
         }
-        let pdf = pdf(wi_local);
+        let (f, pdf) = f_pdf(wi_local);
         if !(pdf > 0.0) {
             return None;
         }
         Some(BsdfSample {
-            f: f(wi_local),
+            f,
             wi_local,
             pdf,
             measure: Measure::SolidAngle,

@@ -106,8 +106,7 @@ impl OrenNayar {
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
         BsdfSample::reflection(
             square_to_cosine_hemisphere(u),
-            |wi| self.eval(wo, wi),
-            |wi| self.pdf(wo, wi),
+            |wi| (self.eval(wo, wi), self.pdf(wo, wi)),
             LobeFlags::DIFFUSE,
         )
     }

@@ -231,8 +231,7 @@ impl Schlick {
         };
         BsdfSample::reflection(
             wi,
-            |wi| self.eval(wo, wi),
-            |wi| self.pdf(wo, wi),
+            |wi| (self.eval(wo, wi), self.pdf(wo, wi)),
             LobeFlags::GLOSSY.union(LobeFlags::DIFFUSE),
         )
     }
