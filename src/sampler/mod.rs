@@ -46,10 +46,12 @@ impl SamplerKind {
 /// multiply.
 pub const QMC_DIMENSIONS: u32 = 16;
 
-/// A pixel's scramble seeds for each Sobol dimension, the same for all its samples.
+/// A pixel's scramble seeds for each Sobol dimension, the same for all its samples: the index
+/// shuffles', the first coordinates' and the second coordinates' (each an array over the
+/// dimensions, as [`sobol::sample_all`] takes them).
 #[derive(Clone, Copy, Debug)]
 pub struct PixelScrambles {
-    seeds: [[u32; 3]; QMC_DIMENSIONS as usize],
+    seeds: [[u32; QMC_DIMENSIONS as usize]; 3],
 }
 
 impl PixelScrambles {
@@ -60,18 +62,21 @@ impl PixelScrambles {
 
     pub fn new(seed: u64, pixel_index: u64) -> Self {
         let pixel = (pixel_hash(seed ^ 0x50b0_1000, pixel_index) >> 32) as u32;
+        let per_dimension: [[u32; 3]; QMC_DIMENSIONS as usize] =
+            std::array::from_fn(|d| sobol::dimension_seeds(sobol::hash2(pixel, d as u32)));
         PixelScrambles {
-            seeds: std::array::from_fn(|d| sobol::dimension_seeds(sobol::hash2(pixel, d as u32))),
+            seeds: std::array::from_fn(|k| per_dimension.map(|s| s[k])),
         }
     }
 }
 
-/// The scrambled-Sobol part of a sample's stream.
+/// The scrambled-Sobol part of a sample's stream: every dimension's point for the sample,
+/// computed together when the sample starts.
 #[derive(Clone, Copy, Debug)]
 struct Qmc {
-    /// The sample's index within its pixel.
-    index: u32,
-    scrambles: PixelScrambles,
+    /// Each dimension's first coordinate (also its value when drawn alone) and second.
+    x: [u32; QMC_DIMENSIONS as usize],
+    y: [u32; QMC_DIMENSIONS as usize],
     /// The next dimension to draw.
     dimension: u32,
 }
@@ -136,10 +141,9 @@ impl Sampler {
         sample_index: u32,
     ) -> Self {
         let mut s = Sampler::for_sample(seed, pixel_index, sample_index);
-        s.qmc = scrambles.map(|&scrambles| Qmc {
-            index: sample_index,
-            scrambles,
-            dimension: 0,
+        s.qmc = scrambles.map(|scrambles| {
+            let (x, y) = sobol::sample_all(sample_index, &scrambles.seeds);
+            Qmc { x, y, dimension: 0 }
         });
         s
     }
@@ -151,8 +155,7 @@ impl Sampler {
         {
             let d = q.dimension;
             q.dimension += 1;
-            let seeds = &q.scrambles.seeds[d as usize];
-            return sobol::to_unit(sobol::sample_1d(q.index, seeds));
+            return sobol::to_unit(q.x[d as usize]);
         }
         sobol::to_unit(self.rng.next_u32())
     }
@@ -163,10 +166,9 @@ impl Sampler {
             && q.dimension < QMC_DIMENSIONS
         {
             if q.dimension + 2 <= QMC_DIMENSIONS {
-                let d = q.dimension;
+                let d = q.dimension as usize;
                 q.dimension += 2;
-                let (x, y) = sobol::sample_2d(q.index, &q.scrambles.seeds[d as usize]);
-                return glam::Vec2::new(sobol::to_unit(x), sobol::to_unit(y));
+                return glam::Vec2::new(sobol::to_unit(q.x[d]), sobol::to_unit(q.y[d]));
             }
             // One Sobol dimension left: the pair comes from the stream.
             q.dimension = QMC_DIMENSIONS;

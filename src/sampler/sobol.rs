@@ -6,7 +6,9 @@
 //! points within one pixel.
 
 /// The second Sobol dimension's generator matrix (primitive polynomial x + 1, direction
-/// numbers v_1 = 2^31, v_{k+1} = v_k xor v_k >> 1; Joe & Kuo 2008), one column per index bit.
+/// numbers v_1 = 2^31, v_{k+1} = v_k xor v_k >> 1; Joe & Kuo 2008), one column per index bit:
+/// the reference the tests hold [`sobol1_reversed`] to.
+#[cfg(test)]
 const SOBOL_DIM1: [u32; 32] = {
     let mut v = [0u32; 32];
     v[0] = 1 << 31;
@@ -37,39 +39,19 @@ pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
     laine_karras(x.reverse_bits(), seed).reverse_bits()
 }
 
-/// The second Sobol dimension's columns combined a byte of the index at a time: entry
-/// `[k][b]` is the XOR of the columns of the bits set in byte value `b` at byte `k`, bit
-/// reversed (so that the Owen scramble, which works on reversed values, needs no reversal).
-const SOBOL1_BYTES_REVERSED: [[u32; 256]; 4] = {
-    let mut t = [[0u32; 256]; 4];
-    let mut k = 0;
-    while k < 4 {
-        let mut b = 0;
-        while b < 256 {
-            let mut x = 0u32;
-            let mut bit = 0;
-            while bit < 8 {
-                if b & (1 << bit) != 0 {
-                    x ^= SOBOL_DIM1[8 * k + bit];
-                }
-                bit += 1;
-            }
-            t[k][b] = x.reverse_bits();
-            b += 1;
-        }
-        k += 1;
-    }
-    t
-};
-
-/// The second Sobol dimension at `index`, bit reversed.
+/// The second Sobol dimension at `index`, bit reversed. Its generator matrix is Pascal's
+/// triangle mod 2 (column k holds C(k, i) in bit 31 − i, from Joe & Kuo's direction numbers),
+/// and by Lucas's theorem C(k, i) is odd exactly where i's bits are a subset of k's. So bit i
+/// of the reversed value is the parity of the index's set bits k ⊇ i: the superset sum over
+/// the 5 bits of a bit position, one masked shift per bit, with no table.
 #[inline(always)]
 fn sobol1_reversed(index: u32) -> u32 {
-    let b = index.to_le_bytes();
-    SOBOL1_BYTES_REVERSED[0][b[0] as usize]
-        ^ SOBOL1_BYTES_REVERSED[1][b[1] as usize]
-        ^ SOBOL1_BYTES_REVERSED[2][b[2] as usize]
-        ^ SOBOL1_BYTES_REVERSED[3][b[3] as usize]
+    let mut z = index;
+    z ^= (z >> 1) & 0x5555_5555;
+    z ^= (z >> 2) & 0x3333_3333;
+    z ^= (z >> 4) & 0x0f0f_0f0f;
+    z ^= (z >> 8) & 0x00ff_00ff;
+    z ^ ((z >> 16) & 0x0000_ffff)
 }
 
 /// A 32-bit hash of two words, for per-dimension seeds: a two-round multiply-xorshift mixer
@@ -99,23 +81,35 @@ pub fn dimension_seeds(seed: u32) -> [u32; 3] {
     [0x5eed_0001, 0x5eed_0002, 0x5eed_0003].map(|k| hash2(seed, k))
 }
 
-/// Sample `index` of the scrambled 1D sequence of a dimension with scramble seeds `seeds`
-/// (the first two are used). The first Sobol dimension is the bit-reversed index, so its Owen
-/// scramble is the permutation alone, reversed once.
+/// Sample `index` of the scrambled 2D sequence of a dimension pair with scramble seeds
+/// (index shuffle, first coordinate, second coordinate). The first Sobol dimension is the
+/// bit-reversed index, so its Owen scramble is the permutation alone, reversed once; a
+/// dimension drawn alone takes the first coordinate.
 #[inline(always)]
-pub fn sample_1d(index: u32, seeds: &[u32; 3]) -> u32 {
-    let shuffled = nested_uniform_scramble(index, seeds[0]);
-    laine_karras(shuffled, seeds[1]).reverse_bits()
+fn scrambled_point(index: u32, shuffle_seed: u32, x_seed: u32, y_seed: u32) -> (u32, u32) {
+    let shuffled = nested_uniform_scramble(index, shuffle_seed);
+    (
+        laine_karras(shuffled, x_seed).reverse_bits(),
+        laine_karras(sobol1_reversed(shuffled), y_seed).reverse_bits(),
+    )
 }
 
 /// Sample `index` of the scrambled 2D sequence of a dimension pair with scramble seeds `seeds`.
-#[inline(always)]
 pub fn sample_2d(index: u32, seeds: &[u32; 3]) -> (u32, u32) {
-    let shuffled = nested_uniform_scramble(index, seeds[0]);
-    (
-        laine_karras(shuffled, seeds[1]).reverse_bits(),
-        laine_karras(sobol1_reversed(shuffled), seeds[2]).reverse_bits(),
-    )
+    scrambled_point(index, seeds[0], seeds[1], seeds[2])
+}
+
+/// Sample `index` of every dimension at once, from each dimension's seeds in three arrays
+/// (index shuffle, first coordinate, second coordinate): the first and second coordinates
+/// that [`sample_2d`] gives each. One loop over the dimensions, which vectorizes: a sample's
+/// points cost a few vector instructions each instead of a scalar hash chain per draw.
+#[inline(always)]
+pub fn sample_all<const N: usize>(index: u32, seeds: &[[u32; N]; 3]) -> ([u32; N], [u32; N]) {
+    let (mut x, mut y) = ([0u32; N], [0u32; N]);
+    for d in 0..N {
+        (x[d], y[d]) = scrambled_point(index, seeds[0][d], seeds[1][d], seeds[2][d]);
+    }
+    (x, y)
 }
 
 #[cfg(test)]
@@ -156,7 +150,8 @@ mod tests {
                 y,
                 nested_uniform_scramble(sobol1(shuffled), hash2(seed, 0x5eed_0003))
             );
-            assert_eq!(sample_1d(index, &seeds), x);
+            let (xs, ys) = sample_all(index, &[[seeds[0]; 3], [seeds[1]; 3], [seeds[2]; 3]]);
+            assert_eq!((xs, ys), ([x; 3], [y; 3]));
         }
         // The first points of the second dimension in index order (not Gray-code order), by
         // hand from its direction numbers 1/2, 3/4, 5/8: point i XORs those of i's set bits.
