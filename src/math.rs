@@ -152,8 +152,16 @@ impl Distribution1D {
     /// to [0,1) inside the bin, so the caller can reuse it).
     pub fn sample_discrete(&self, u: f32) -> (usize, f64, f32) {
         let u = u as f64;
-        // Largest i with cdf[i] <= u, kept inside a bin of non-zero mass.
-        let mut i = self.cdf.partition_point(|&c| c <= u).saturating_sub(1);
+        // Largest i with cdf[i] <= u, kept inside a bin of non-zero mass. The cdf does not
+        // decrease, so the entries ≤ u are a prefix, their count the partition point: over a
+        // few bins (a scene's lights, a quad lamp's two triangles) a branch-free count, where
+        // a binary search's branches are a coin toss each.
+        let below = if self.cdf.len() <= 16 {
+            self.cdf.iter().map(|&c| (c <= u) as usize).sum()
+        } else {
+            self.cdf.partition_point(|&c| c <= u)
+        };
+        let mut i = below.saturating_sub(1);
         i = i.min(self.func.len() - 1);
         while self.discrete_pmf(i) == 0.0 && i > 0 {
             i -= 1;
@@ -311,6 +319,32 @@ mod tests {
         // A u that lands exactly on the empty bin's cdf must not pick the empty bin.
         let (_, pmf, _) = d.sample_discrete(0.125);
         assert!(pmf > 0.0);
+    }
+
+    /// Discrete sampling picks the last bin of non-zero mass whose cdf is at most u, over
+    /// few bins (a branch-free count) and many (a binary search) alike, empty bins included.
+    #[test]
+    fn discrete_sampling_finds_the_bin_below_u() {
+        let mut s = Sampler::for_pixel(5, 0);
+        for n in 1..40 {
+            let func: Vec<f64> = (0..n)
+                .map(|_| if s.next_1d() < 0.3 { 0.0 } else { s.next_1d() as f64 })
+                .collect();
+            if func.iter().all(|&f| f == 0.0) {
+                continue;
+            }
+            let d = Distribution1D::new(&func);
+            for k in 0..200 {
+                let u = if k < 10 { d.cdf[k % d.cdf.len()] as f32 } else { s.next_1d() };
+                let (i, pmf, _) = d.sample_discrete(u);
+                let expect = (0..n)
+                    .rev()
+                    .find(|&j| d.discrete_pmf(j) > 0.0 && d.cdf[j] <= u as f64)
+                    .unwrap_or(0);
+                assert_eq!(i, expect, "{n} bins, u = {u}");
+                assert!(pmf > 0.0 || i == 0, "{n} bins, u = {u}");
+            }
+        }
     }
 
     #[test]

@@ -219,6 +219,20 @@ impl Bsdf {
         }
     }
 
+    /// `eval` and `pdf` of one pair of directions together, for next-event estimation, which
+    /// needs both: the microfacet models share their half vector and terms between the two.
+    pub fn eval_pdf(&self, wo_local: Vec3, wi_local: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        match self {
+            Bsdf::GgxReflection(b) => upper_pair(wo_local, wi_local)
+                .map_or((Rgb::BLACK, 0.0), |(o, i)| b.eval_pdf(o, i)),
+            Bsdf::GgxDielectric(b) => b.eval_pdf(wo_local, wi_local, mode),
+            _ => (
+                self.eval(wo_local, wi_local, mode),
+                self.pdf(wo_local, wi_local),
+            ),
+        }
+    }
+
     /// Solid-angle density with which `sample` returns `wi_local` from its non-delta lobes
     /// (delta lobes are excluded, so this integrates to one minus their probability).
     pub fn pdf(&self, wo_local: Vec3, wi_local: Vec3) -> f32 {

@@ -227,19 +227,19 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
     }
 
     /// Next-event estimation at `si`: one light chosen by the scene's selection distribution,
-    /// its contribution f·|cos|·Li/pdf weighted against `scatter_pdf` by the power heuristic.
-    /// `f_cos` gives f·|cos θi| for a world direction, or None where the surface cannot
-    /// scatter into it (wrong side, light leak between shading and geometric normals).
+    /// its contribution f·|cos|·Li/pdf weighted by the power heuristic against the density
+    /// with which the surface would have scattered into it. `f_cos_pdf` gives f·|cos θi| and
+    /// that density for a world direction, or None where the surface cannot scatter into it
+    /// (wrong side, light leak between shading and geometric normals).
     pub(super) fn direct_light(
         &mut self,
         si: &SurfaceHit,
         sampler: &mut Sampler,
-        f_cos: impl Fn(Vec3) -> Option<Rgb>,
-        scatter_pdf: impl Fn(Vec3) -> f32,
+        f_cos_pdf: impl Fn(Vec3) -> Option<(Rgb, f32)>,
     ) -> Rgb {
         let u_light = sampler.next_1d();
         let u_point = sampler.next_2d();
-        self.direct_light_from(si, u_light, u_point, f_cos, scatter_pdf)
+        self.direct_light_from(si, u_light, u_point, f_cos_pdf)
     }
 
     /// As `direct_light`, from explicit random numbers (`u_light` picks the light, `u_point`
@@ -249,8 +249,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         si: &SurfaceHit,
         u_light: f32,
         u_point: glam::Vec2,
-        f_cos: impl Fn(Vec3) -> Option<Rgb>,
-        scatter_pdf: impl Fn(Vec3) -> f32,
+        f_cos_pdf: impl Fn(Vec3) -> Option<(Rgb, f32)>,
     ) -> Rgb {
         if !self.scene.integrator.light_sampling {
             return Rgb::BLACK;
@@ -262,7 +261,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         let Some(ls) = self.scene.lights[light_index].sample_li(si.p, u_point) else {
             return Rgb::BLACK;
         };
-        let Some(f) = f_cos(ls.wi) else {
+        let Some((f, scatter_pdf)) = f_cos_pdf(ls.wi) else {
             return Rgb::BLACK;
         };
         if f.is_black() {
@@ -280,7 +279,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         let w = if ls.is_delta {
             1.0
         } else {
-            power_heuristic(pdf_light, scatter_pdf(ls.wi))
+            power_heuristic(pdf_light, scatter_pdf)
         };
         f * ls.li * (w / pdf_light)
     }
@@ -427,17 +426,13 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         }
         if bsdf.flags().has_non_delta() {
             let ng = si.ng;
-            let direct = self.direct_light(
-                si,
-                sampler,
-                |wi| {
-                    let wi_local = frame.to_local(wi);
-                    same_event(ng, wo_world, wi, wo_local, wi_local).then(|| {
-                        bsdf.eval(wo_local, wi_local, TransportMode::Radiance) * wi_local.z.abs()
-                    })
-                },
-                |wi| bsdf.pdf(wo_local, frame.to_local(wi)),
-            );
+            let direct = self.direct_light(si, sampler, |wi| {
+                let wi_local = frame.to_local(wi);
+                same_event(ng, wo_world, wi, wo_local, wi_local).then(|| {
+                    let (f, pdf) = bsdf.eval_pdf(wo_local, wi_local, TransportMode::Radiance);
+                    (f * wi_local.z.abs(), pdf)
+                })
+            });
             *l += *beta * direct;
         } else {
             // Keep the random streams aligned whatever the BSDF.

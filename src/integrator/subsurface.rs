@@ -189,9 +189,9 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             sampler,
             |wi| {
                 let cos = wi.dot(n_out);
-                ((wi.dot(ng_out) > 0.0) && cos > 0.0).then(|| Rgb::splat(ss.exit_lobe(cos) * cos))
+                ((wi.dot(ng_out) > 0.0) && cos > 0.0)
+                    .then(|| (Rgb::splat(ss.exit_lobe(cos) * cos), cosine_hemisphere_pdf(cos)))
             },
-            |wi| cosine_hemisphere_pdf(wi.dot(n_out)),
         );
         *l += *beta * direct;
         let wi_local = square_to_cosine_hemisphere(sampler.next_2d());

@@ -82,9 +82,9 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             glam::Vec2::new(u[1], u[2]),
             |wi| {
                 let cos = wi.dot(n);
-                (cos > 0.0 && wi.dot(ng) > 0.0).then(|| Rgb::splat(transmittance.at(cos) * cos))
+                (cos > 0.0 && wi.dot(ng) > 0.0)
+                    .then(|| (Rgb::splat(transmittance.at(cos) * cos), cosine_hemisphere_pdf(cos)))
             },
-            |wi| cosine_hemisphere_pdf(wi.dot(n)),
         );
         let frame = Frame::from_normal(n);
         let wi_local = square_to_cosine_hemisphere(glam::Vec2::new(u[3], u[4]));

@@ -362,18 +362,14 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
                 // the power heuristic against the boundary sample below (which, if it leaves,
                 // carries its pdf to the emitter it meets). A smooth boundary has no such
                 // connection: its refraction is a delta lobe.
-                let direct = self.direct_light(
-                    &wall,
-                    sampler,
-                    |wi| {
-                        let wi_local = wall_frame.to_local(wi);
-                        (wi.dot(ng_out) > 0.0 && wi_local.z > 0.0).then(|| {
-                            boundary.eval(wo_local, wi_local, TransportMode::Importance)
-                                * wi_local.z
-                        })
-                    },
-                    |wi| boundary.pdf(wo_local, wall_frame.to_local(wi)),
-                );
+                let direct = self.direct_light(&wall, sampler, |wi| {
+                    let wi_local = wall_frame.to_local(wi);
+                    (wi.dot(ng_out) > 0.0 && wi_local.z > 0.0).then(|| {
+                        let (f, pdf) =
+                            boundary.eval_pdf(wo_local, wi_local, TransportMode::Importance);
+                        (f * wi_local.z, pdf)
+                    })
+                });
                 *l += *beta * direct;
             }
             let out = boundary.sample(
