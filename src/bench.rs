@@ -410,7 +410,10 @@ pub fn build_methods() -> Vec<(&'static str, BuildMethod)> {
     };
     use obvhs::BvhBuildParams as P;
     vec![
-        ("binned SAH, reinsertion 0.05 (default)", BuildMethod::DEFAULT),
+        (
+            "binned SAH, reinsertion 0.05 (default)",
+            BuildMethod::DEFAULT,
+        ),
         ("binned SAH, no reinsertion", sah(0.0, 3)),
         ("binned SAH, reinsertion 0.2", sah(0.2, 3)),
         ("binned SAH, reinsertion 1.0", sah(1.0, 3)),
@@ -418,7 +421,10 @@ pub fn build_methods() -> Vec<(&'static str, BuildMethod)> {
         ("PLOC fast", BuildMethod::Ploc(P::fast_build())),
         ("PLOC medium", BuildMethod::Ploc(P::medium_build())),
         ("PLOC slow (pre-split)", BuildMethod::Ploc(P::slow_build())),
-        ("PLOC very slow (pre-split)", BuildMethod::Ploc(P::very_slow_build())),
+        (
+            "PLOC very slow (pre-split)",
+            BuildMethod::Ploc(P::very_slow_build()),
+        ),
     ]
 }
 
@@ -427,12 +433,7 @@ pub fn build_methods() -> Vec<(&'static str, BuildMethod)> {
 /// renderer's recorded rays (`spp` samples), and over an icosphere of `sphere_subdivisions`
 /// on rays inside it, traced by lucent's traversal. The trees take turns in each of `rounds`
 /// rounds, so that the machine's drift falls on all alike.
-pub fn builds(
-    scene: &Scene,
-    spp: u32,
-    sphere_subdivisions: u32,
-    rounds: usize,
-) -> Vec<BuildRow> {
+pub fn builds(scene: &Scene, spp: u32, sphere_subdivisions: u32, rounds: usize) -> Vec<BuildRow> {
     let options = RenderOptions {
         spp,
         seed: scene.film.seed,
@@ -442,8 +443,20 @@ pub fn builds(
     let sphere = crate::geometry::Mesh::icosphere(sphere_subdivisions);
     let (_, inner) = sphere_rays(&Accel::build(&sphere.positions, &sphere.indices), 1 << 17);
     let sets = [
-        ("scene", &scene.geometry.positions, &scene.geometry.indices, closest, shadow),
-        ("sphere inside", &sphere.positions, &sphere.indices, inner, Vec::new()),
+        (
+            "scene",
+            &scene.geometry.positions,
+            &scene.geometry.indices,
+            closest,
+            shadow,
+        ),
+        (
+            "sphere inside",
+            &sphere.positions,
+            &sphere.indices,
+            inner,
+            Vec::new(),
+        ),
     ];
     let methods = build_methods();
     let mut rows = Vec::new();

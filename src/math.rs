@@ -328,14 +328,24 @@ mod tests {
         let mut s = Sampler::for_pixel(5, 0);
         for n in 1..40 {
             let func: Vec<f64> = (0..n)
-                .map(|_| if s.next_1d() < 0.3 { 0.0 } else { s.next_1d() as f64 })
+                .map(|_| {
+                    if s.next_1d() < 0.3 {
+                        0.0
+                    } else {
+                        s.next_1d() as f64
+                    }
+                })
                 .collect();
             if func.iter().all(|&f| f == 0.0) {
                 continue;
             }
             let d = Distribution1D::new(&func);
             for k in 0..200 {
-                let u = if k < 10 { d.cdf[k % d.cdf.len()] as f32 } else { s.next_1d() };
+                let u = if k < 10 {
+                    d.cdf[k % d.cdf.len()] as f32
+                } else {
+                    s.next_1d()
+                };
                 let (i, pmf, _) = d.sample_discrete(u);
                 let expect = (0..n)
                     .rev()

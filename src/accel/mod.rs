@@ -236,18 +236,17 @@ impl Accel {
             }
         };
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
-        let slot =
-            match traverse::closest(
-                bvh,
-                &node_ray,
-                traversal.tmax,
-                &mut test,
-                |first, count| self.prefetch_leaf(first, count),
-                counter,
-            ) {
-                Some(found) => found.map(|(slot, _)| slot),
-                None => self.obvhs_closest(bvh, traversal, &mut test),
-            };
+        let slot = match traverse::closest(
+            bvh,
+            &node_ray,
+            traversal.tmax,
+            &mut test,
+            |first, count| self.prefetch_leaf(first, count),
+            counter,
+        ) {
+            Some(found) => found.map(|(slot, _)| slot),
+            None => self.obvhs_closest(bvh, traversal, &mut test),
+        };
         // `best` holds the last accepted hit, which is the closest, since a hit is only
         // accepted if it is nearer than every one before it.
         slot.map(|slot| Hit {

@@ -223,8 +223,9 @@ impl Bsdf {
     /// needs both: the microfacet models share their half vector and terms between the two.
     pub fn eval_pdf(&self, wo_local: Vec3, wi_local: Vec3, mode: TransportMode) -> (Rgb, f32) {
         match self {
-            Bsdf::GgxReflection(b) => upper_pair(wo_local, wi_local)
-                .map_or((Rgb::BLACK, 0.0), |(o, i)| b.eval_pdf(o, i)),
+            Bsdf::GgxReflection(b) => {
+                upper_pair(wo_local, wi_local).map_or((Rgb::BLACK, 0.0), |(o, i)| b.eval_pdf(o, i))
+            }
             Bsdf::GgxDielectric(b) => b.eval_pdf(wo_local, wi_local, mode),
             _ => (
                 self.eval(wo_local, wi_local, mode),

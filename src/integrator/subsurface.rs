@@ -184,15 +184,15 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
 
         // Leave through the exit lobe Sw: direct light, then a cosine-sampled continuation.
         let exit_frame = Frame::from_normal(n_out);
-        let direct = self.direct_light(
-            &exit,
-            sampler,
-            |wi| {
-                let cos = wi.dot(n_out);
-                ((wi.dot(ng_out) > 0.0) && cos > 0.0)
-                    .then(|| (Rgb::splat(ss.exit_lobe(cos) * cos), cosine_hemisphere_pdf(cos)))
-            },
-        );
+        let direct = self.direct_light(&exit, sampler, |wi| {
+            let cos = wi.dot(n_out);
+            ((wi.dot(ng_out) > 0.0) && cos > 0.0).then(|| {
+                (
+                    Rgb::splat(ss.exit_lobe(cos) * cos),
+                    cosine_hemisphere_pdf(cos),
+                )
+            })
+        });
         *l += *beta * direct;
         let wi_local = square_to_cosine_hemisphere(sampler.next_2d());
         let wi = exit_frame.to_world(wi_local);

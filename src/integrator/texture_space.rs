@@ -76,16 +76,15 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         sampler: &mut Sampler,
     ) -> Rgb {
         let (n, ng) = (si.ns, si.ng);
-        let direct = self.direct_light_from(
-            si,
-            u[0],
-            glam::Vec2::new(u[1], u[2]),
-            |wi| {
-                let cos = wi.dot(n);
-                (cos > 0.0 && wi.dot(ng) > 0.0)
-                    .then(|| (Rgb::splat(transmittance.at(cos) * cos), cosine_hemisphere_pdf(cos)))
-            },
-        );
+        let direct = self.direct_light_from(si, u[0], glam::Vec2::new(u[1], u[2]), |wi| {
+            let cos = wi.dot(n);
+            (cos > 0.0 && wi.dot(ng) > 0.0).then(|| {
+                (
+                    Rgb::splat(transmittance.at(cos) * cos),
+                    cosine_hemisphere_pdf(cos),
+                )
+            })
+        });
         let frame = Frame::from_normal(n);
         let wi_local = square_to_cosine_hemisphere(glam::Vec2::new(u[3], u[4]));
         let wi = frame.to_world(wi_local);
