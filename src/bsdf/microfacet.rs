@@ -171,10 +171,10 @@ impl Microfacet {
         g1 * w_up.dot(m).max(0.0) * d / cos
     }
 
-    /// D(m), G(wo, wi) and D_wo(m) together, for a model's value and density of one pair of
-    /// directions: each of D, Λ(wo) and Λ(wi) is computed once, with the same operations as
-    /// [`Microfacet::d`], [`Microfacet::g`] and [`Microfacet::d_visible`], so the results
-    /// are theirs to the bit.
+    /// D(m), G(wo, wi) (Heitz 2014, eq. 98 or 99) and D_wo(m) (eq. 38) together, for a
+    /// model's value and density of one pair of directions: each of D, Λ(wo) and Λ(wi) is
+    /// computed once, with the same operations as [`Microfacet::d`], [`Microfacet::g`] and
+    /// [`Microfacet::d_visible`], so the results are theirs to the bit (a test holds them).
     pub fn terms(&self, wo: Vec3, wi: Vec3, m: Vec3, correlated: bool) -> MicrofacetTerms {
         let d = self.d(m);
         let (lambda_o, lambda_i) = (self.lambda(wo), self.lambda(wi));
@@ -477,6 +477,40 @@ pub(crate) mod tests {
                         (value - expected).abs() < 3e-3 * expected + 2e-3,
                         "{name} alpha {alpha} theta {theta_v}: {value} vs {expected}"
                     );
+                }
+            }
+        }
+    }
+
+    /// `terms` shares Λ between G and D_wo but must give what `d`, `g` and `d_visible` give,
+    /// bit for bit (the BSDFs' images depend on it), for every distribution and both G forms.
+    #[test]
+    fn terms_are_d_g_and_d_visible_to_the_bit() {
+        use super::super::beckmann::{Beckmann as Smith, SmithG1};
+        let mut s = crate::math::Sampler::for_pixel(9, 0);
+        let mut dir =
+            |s: &mut crate::math::Sampler| crate::math::square_to_uniform_sphere(s.next_2d());
+        for g1 in [SmithG1::Exact, SmithG1::WalterRational] {
+            for d in [
+                Microfacet::Ggx(Ggx {
+                    alpha_x: 0.2,
+                    alpha_y: 0.6,
+                }),
+                Microfacet::Beckmann(Smith {
+                    alpha_x: 0.4,
+                    alpha_y: 0.1,
+                    g1,
+                }),
+            ] {
+                for _ in 0..2000 {
+                    let (wo, wi) = (dir(&mut s), dir(&mut s));
+                    let m = (wo + wi).normalize_or_zero();
+                    for correlated in [false, true] {
+                        let t = d.terms(wo, wi, m, correlated);
+                        assert_eq!(t.d.to_bits(), d.d(m).to_bits());
+                        assert_eq!(t.g.to_bits(), d.g(wo, wi, correlated).to_bits());
+                        assert_eq!(t.d_visible_wo.to_bits(), d.d_visible(wo, m).to_bits());
+                    }
                 }
             }
         }
