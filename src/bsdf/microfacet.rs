@@ -488,8 +488,7 @@ pub(crate) mod tests {
     fn terms_are_d_g_and_d_visible_to_the_bit() {
         use super::super::beckmann::{Beckmann as Smith, SmithG1};
         let mut s = crate::math::Sampler::for_pixel(9, 0);
-        let mut dir =
-            |s: &mut crate::math::Sampler| crate::math::square_to_uniform_sphere(s.next_2d());
+        let dir = |s: &mut crate::math::Sampler| crate::math::square_to_uniform_sphere(s.next_2d());
         for g1 in [SmithG1::Exact, SmithG1::WalterRational] {
             for d in [
                 Microfacet::Ggx(Ggx {
