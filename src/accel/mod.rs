@@ -136,14 +136,16 @@ impl Accel {
                 obvhs::cwbvh::builder::build_cwbvh_from_tris(&tris, params, &mut core)
             }
         };
-        let scene_index = bvh.primitive_indices.clone();
-        let triangles = scene_index
-            .iter()
-            .map(|&i| {
-                let t = &tris[i as usize];
-                [t.v0, t.v1, t.v2]
-            })
-            .collect();
+        // The arrays every search reads go on 2 MiB pages: a large mesh's tree and triangles
+        // span tens of megabytes, and 4 KiB pages would add a TLB miss to most reads.
+        let mut bvh = bvh;
+        bvh.nodes = crate::system::collect_on_huge_pages(bvh.nodes.iter().copied());
+        let scene_index =
+            crate::system::collect_on_huge_pages(bvh.primitive_indices.iter().copied());
+        let triangles = crate::system::collect_on_huge_pages(scene_index.iter().map(|&i| {
+            let t = &tris[i as usize];
+            [t.v0, t.v1, t.v2]
+        }));
         Accel {
             bvh: Some(bvh),
             triangles,

@@ -137,20 +137,21 @@ pub struct TriangleShading {
 impl Geometry {
     /// Fills `shading` from the indexed arrays; call once after the last triangle is added.
     pub fn pack_shading(&mut self) {
-        self.shading = self
-            .indices
-            .iter()
-            .zip(&self.triangle_object)
-            .map(|(t, &object)| {
-                let t = t.map(|i| i as usize);
-                TriangleShading {
-                    p: t.map(|i| self.positions[i]),
-                    n: t.map(|i| self.normals[i]),
-                    uv: t.map(|i| self.uvs[i]),
-                    object,
-                }
-            })
-            .collect();
+        // On 2 MiB pages, as the BVH's arrays: a hit reads one record at random.
+        self.shading = crate::system::collect_on_huge_pages(
+            self.indices
+                .iter()
+                .zip(&self.triangle_object)
+                .map(|(t, &object)| {
+                    let t = t.map(|i| i as usize);
+                    TriangleShading {
+                        p: t.map(|i| self.positions[i]),
+                        n: t.map(|i| self.normals[i]),
+                        uv: t.map(|i| self.uvs[i]),
+                        object,
+                    }
+                }),
+        );
     }
 }
 
