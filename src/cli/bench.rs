@@ -20,7 +20,8 @@ pub struct BenchArgs {
     #[arg(long)]
     json: bool,
     /// Measure instead how the per-ray cost grows with the mesh: icospheres from 5,120 to
-    /// 1,310,720 triangles, the same coherent and incoherent rays on each.
+    /// 1,310,720 triangles, the same coherent and incoherent rays on each, then the renderer
+    /// itself on a rough glass sphere and a walked marble sphere of those sizes.
     #[arg(long)]
     scaling: bool,
     /// Measure instead build time against traversal speed: lucent's builder with more or
@@ -159,12 +160,14 @@ fn run_builds(a: &BenchArgs) -> Result<()> {
 
 fn run_scaling(a: &BenchArgs) -> Result<()> {
     let pool = thread_pool(a.threads)?;
-    let rows =
-        pool.install(|| lucent::bench::scaling(&[4, 5, 6, 7, 8], 1 << 18, a.repeats as usize));
+    let levels = [4, 5, 6, 7, 8];
+    let rows = pool.install(|| lucent::bench::scaling(&levels, 1 << 18, a.repeats as usize));
+    let rendered = pool.install(|| lucent::bench::renderer_scaling(&levels, a.repeats as usize))?;
     if a.json {
+        let report = serde_json::json!({ "searches": rows, "renderer": rendered });
         out!(
             "{}",
-            serde_json::to_string_pretty(&rows).expect("a report of numbers serializes")
+            serde_json::to_string_pretty(&report).expect("a report of numbers serializes")
         );
         return Ok(());
     }
@@ -201,6 +204,34 @@ fn run_scaling(a: &BenchArgs) -> Result<()> {
     }
     out!(
         "(ns per ray per thread: wall time × threads / rays; best of {} passes; nodes and triangles tested per ray: exact)",
+        a.repeats
+    );
+    out!("");
+    out!(
+        "{:26} {:>10} {:>10} {:>8} {:>12} {:>8}",
+        "renderer",
+        "triangles",
+        "ns/ray",
+        "× first",
+        "µs/sample",
+        "× first"
+    );
+    for scene in rendered.chunk_by(|a, b| a.scene == b.scene) {
+        let first = &scene[0];
+        for r in scene {
+            out!(
+                "{:26} {:>10} {:>10.1} {:>8.2} {:>12.2} {:>8.2}",
+                r.scene,
+                r.triangles,
+                r.ns_per_ray,
+                r.ns_per_ray / first.ns_per_ray,
+                r.us_per_sample,
+                r.us_per_sample / first.us_per_sample
+            );
+        }
+    }
+    out!(
+        "(the fastest of {} renders of each; wall time × threads over the render's rays and samples)",
         a.repeats
     );
     Ok(())
