@@ -324,3 +324,56 @@ fn an_environment_map_is_oriented_as_in_lucent() {
     let run = lucent_against_harness_mitsuba(dir.path(), "unturned.toml", "32");
     assert_eq!(run.code, 1, "an unturned map matched: {}", run.stdout);
 }
+
+/// lucent's traversal of its CwBvh and Mitsuba's Embree find the same hits on the renderer's
+/// own recorded rays of the surface scene (closest hits and blocked shadow rays). Both ends of
+/// every ray move in by 1e-4 units on Mitsuba's side (Embree's segments start at t = 0), so a
+/// ray that meets a surface within 1e-4 of either end may count on one side only: a few in a
+/// thousand at most; on this scene none did when measured (29,782 and 6,932 of 50,372 and
+/// 19,685 at 4 spp). A scalar variant is refused, as it cannot trace arrays of rays.
+#[test]
+fn lucent_and_embree_find_the_same_hits_on_the_renderers_rays() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let scene = bundled("surfaces.toml");
+    let args = [
+        "bench-mitsuba",
+        scene.to_str().unwrap(),
+        "--searches",
+        "--search-spp",
+        "1",
+        "--rounds",
+        "1",
+        "--copies",
+        "1",
+        "--json",
+        "--python",
+        python().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let run = lucent_in(dir.path(), &args, LIMIT);
+    assert_eq!(run.code, 0, "{}\n{}", run.stdout, run.stderr);
+    let pairs: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let pairs = pairs.as_array().unwrap();
+    assert_eq!(pairs.len(), 2);
+    for p in pairs {
+        let rays = p["rays"].as_u64().unwrap();
+        let (l, m) = (
+            p["lucent_hits"].as_u64().unwrap(),
+            p["mitsuba_hits"].as_u64().unwrap(),
+        );
+        assert!(rays > 1000 && l > rays / 20, "{p}");
+        assert!(
+            l.abs_diff(m) * 1000 <= rays,
+            "{}: lucent {l}, Mitsuba {m} of {rays}",
+            p["kind"]
+        );
+    }
+
+    let mut scalar = args.to_vec();
+    scalar.extend(["--variant", "scalar_rgb"]);
+    let run = lucent_in(dir.path(), &scalar, LIMIT);
+    assert_ne!(run.code, 0);
+    assert!(run.stderr.contains("llvm_ad_rgb"), "{}", run.stderr);
+}

@@ -89,7 +89,7 @@ fn time_parallel(rays: &[Ray], f: impl Fn(&Ray) -> bool + Sync) -> (Duration, us
 }
 
 /// The renderer's own closest-hit and shadow rays of one render.
-fn record_rays(scene: &Scene, options: RenderOptions) -> (Vec<Ray>, Vec<Ray>) {
+pub fn record_rays(scene: &Scene, options: RenderOptions) -> (Vec<Ray>, Vec<Ray>) {
     let (_, recorders) =
         render_observed(scene, options, &ProgressBar::hidden(), RayRecorder::default);
     let closest = recorders

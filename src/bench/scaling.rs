@@ -234,6 +234,9 @@ mod tests {
         let rows = renderer_scaling(&[1], 1).unwrap();
         let got: Vec<_> = rows.iter().map(|r| (r.triangles, r.samples)).collect();
         assert_eq!(got, [(80, 96 * 96 * 8), (82, 48 * 48 * 8)]);
-        assert!(rows.iter().all(|r| r.rays >= r.samples && r.ns_per_ray > 0.0));
+        assert!(
+            rows.iter()
+                .all(|r| r.rays >= r.samples && r.ns_per_ray > 0.0)
+        );
     }
 }

@@ -34,9 +34,24 @@ pub struct BenchMitsubaArgs {
     out: PathBuf,
     #[arg(long)]
     json: bool,
+    /// Compare instead the BVH searches alone: the renderer's closest-hit and shadow rays of a
+    /// `--search-spp` render of each scene, recorded, then traced by lucent and by Mitsuba 3's
+    /// acceleration structure (Embree) over the exported scene, the hits of both counted
+    /// (`--rounds` passes each).
+    #[arg(long)]
+    searches: bool,
+    /// With --searches: samples per pixel of the render whose rays are recorded.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..))]
+    search_spp: u32,
+    /// With --searches: how many times over each pass traces the recorded rays.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..))]
+    copies: u32,
 }
 
 pub fn run(a: BenchMitsubaArgs) -> Result<()> {
+    if a.searches {
+        return run_searches(&a);
+    }
     super::harness::check_budgets(&a.seconds)?;
     let options = lucent::harness::HarnessOptions {
         spp: a.spp,
@@ -65,6 +80,47 @@ pub fn run(a: BenchMitsubaArgs) -> Result<()> {
             a.variant,
             a.spp,
             a.reference_spp
+        );
+        out!("{}", markdown.trim_end());
+    }
+    Ok(())
+}
+
+fn run_searches(a: &BenchMitsubaArgs) -> Result<()> {
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| lucent::Error::io(&a.out, "could not create the folder", e))?;
+    let mut pairs = Vec::new();
+    for scene in &a.scenes {
+        let scene = Path::new(scene);
+        let stem = scene
+            .file_stem()
+            .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+        pairs.extend(super::with_spinner(
+            "tracing the renderer's rays with lucent and with Mitsuba 3",
+            || {
+                lucent::harness::searches::compare(
+                    scene,
+                    &a.out.join(format!("searches-{stem}")),
+                    a.python.as_deref(),
+                    &a.variant,
+                    a.search_spp,
+                    a.copies as usize,
+                    a.rounds as usize,
+                )
+            },
+        )?);
+    }
+    let json = serde_json::to_string_pretty(&pairs).expect("numbers serialize");
+    lucent::output::write_text_atomic(&a.out.join("searches.json"), &json)?;
+    let markdown = lucent::harness::searches::to_markdown(&pairs);
+    lucent::output::write_text_atomic(&a.out.join("searches.md"), &markdown)?;
+    if a.json {
+        out!("{json}");
+    } else {
+        out!(
+            "lucent's BVH searches against Mitsuba 3's ({}) on the renderer's recorded rays; fastest of {} passes, wall time per ray on all threads",
+            a.variant,
+            a.rounds
         );
         out!("{}", markdown.trim_end());
     }

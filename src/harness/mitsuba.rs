@@ -8,6 +8,8 @@ use std::process::Command;
 
 /// The renderer script, shipped inside the binary so the harness runs from anywhere.
 pub(super) const SCRIPT: &str = include_str!("../../scripts/mitsuba_render.py");
+/// The script that traces recorded rays through Mitsuba's acceleration structure.
+pub(super) const RAYS_SCRIPT: &str = include_str!("../../scripts/mitsuba_rays.py");
 
 /// The Python that has Mitsuba 3: `--python`, then $LUCENT_MITSUBA_PYTHON, then
 /// .venv-mitsuba/bin/python in the current folder; checked by importing Mitsuba and setting
@@ -83,6 +85,15 @@ fn last_line(stderr: &[u8]) -> String {
         .to_string()
 }
 
+/// What the ray script reports: its fastest pass and the hits of one copy of the rays.
+#[derive(serde::Deserialize)]
+pub(super) struct TracedRays {
+    pub mitsuba: String,
+    pub seconds: f64,
+    pub hits: usize,
+    pub rays: usize,
+}
+
 #[derive(serde::Deserialize)]
 struct ScriptRender {
     seconds: f64,
@@ -147,5 +158,42 @@ impl MitsubaRunner<'_> {
             report.renders.iter().map(|r| r.seconds).collect(),
             report.mitsuba,
         ))
+    }
+
+    /// Traces the rays in `rays_file` (`kind` "closest" or "shadow") with the ray script,
+    /// `copies` times over in one wavefront, `repeats` times.
+    pub(super) fn trace(
+        &self,
+        rays_file: &Path,
+        kind: &str,
+        copies: usize,
+        repeats: usize,
+    ) -> Result<TracedRays> {
+        let (python, export_dir, script) = (self.python, self.export_dir, self.script);
+        let out = mitsuba_command(python, self.variant)
+            .arg(script)
+            .arg(self.variant)
+            .arg("scene.xml")
+            .arg(rays_file)
+            .args([kind, &copies.to_string(), &repeats.to_string()])
+            .current_dir(export_dir)
+            .output()
+            .map_err(|e| Error::io(python, "could not run", e))?;
+        if !out.status.success() {
+            return Err(Error::input(
+                &export_dir.join("scene.xml"),
+                "Mitsuba 3 ray tracing",
+                format!("Mitsuba failed: {}", last_line(&out.stderr)),
+                "check the exported scene.xml (or report the exporter's mistake)",
+            ));
+        }
+        serde_json::from_slice(&out.stdout).map_err(|e| {
+            Error::input(
+                script,
+                "Mitsuba 3 ray tracing",
+                format!("unreadable report: {e}"),
+                SETUP,
+            )
+        })
     }
 }

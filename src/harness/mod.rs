@@ -6,6 +6,7 @@
 
 mod mitsuba;
 pub mod paired;
+pub mod searches;
 
 use mitsuba::MitsubaRunner;
 pub use mitsuba::find_python;

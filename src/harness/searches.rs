@@ -1,0 +1,166 @@
+//! The BVH searches alone, lucent's against Mitsuba 3's (`lucent bench-mitsuba --searches`):
+//! the renderer's own closest-hit and shadow rays of a render, recorded, then traced by
+//! lucent's traversal of its CwBvh and by Mitsuba's acceleration structure (Embree, in the
+//! LLVM variants) over the same exported geometry. Both count what they found on the same
+//! rays, which checks the two searches against each other; the times say how much of a
+//! render's time per sample is the search.
+
+use super::find_python;
+use super::mitsuba::{MitsubaRunner, RAYS_SCRIPT};
+use crate::accel::Ray;
+use crate::error::{Error, Result};
+use crate::render::RenderOptions;
+use crate::scene::desc::SceneDesc;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// One kind of search on one scene.
+#[derive(Clone, Debug, Serialize)]
+pub struct SearchPair {
+    pub scene: String,
+    /// "closest hit" or "shadow".
+    pub kind: &'static str,
+    /// Distinct recorded rays (each traced `copies` times per pass).
+    pub rays: usize,
+    pub copies: usize,
+    /// Wall time per ray of the fastest pass, on all of the process's threads.
+    pub lucent_ns_per_ray: f64,
+    pub mitsuba_ns_per_ray: f64,
+    /// lucent's time per ray over Mitsuba's (below 1: lucent is faster).
+    pub ratio: f64,
+    /// Rays with a hit (closest) or blocked (shadow), of one copy.
+    pub lucent_hits: usize,
+    pub mitsuba_hits: usize,
+    pub mitsuba: String,
+}
+
+/// Records the rays of a `spp`-sample render of the scene at `scene_path` (translucent
+/// objects walked, as the harness renders them), writes them and the exported scene into
+/// `dir`, and times both searches on them: the fastest of `repeats` passes, each tracing the
+/// rays `copies` times over. Needs a vectorized (LLVM) variant: the scalar ones trace one
+/// ray per Python call.
+pub fn compare(
+    scene_path: &Path,
+    dir: &Path,
+    python: Option<&Path>,
+    variant: &str,
+    spp: u32,
+    copies: usize,
+    repeats: usize,
+) -> Result<Vec<SearchPair>> {
+    if !variant.starts_with("llvm") {
+        return Err(Error::input(
+            scene_path,
+            "--variant",
+            format!("the search comparison traces whole arrays of rays, which {variant} cannot"),
+            "use --variant llvm_ad_rgb",
+        ));
+    }
+    crate::output::check_folder_destination(dir)?;
+    let python = find_python(python, variant)?;
+    let text = crate::scene::read_scene_text(scene_path)?;
+    let desc = SceneDesc::parse(&text, scene_path)?;
+    let walk = super::with_model(&desc, crate::profile::ModelKind::RandomWalk);
+    let scene = crate::scene::build::build_scene(&walk, scene_path)?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "could not create the folder", e))?;
+    let export_dir = dir.join("mitsuba");
+    crate::export::mitsuba::export(&walk, &scene, scene_path, &export_dir, false)?;
+    let script = dir.join("mitsuba_rays.py");
+    crate::output::write_text_atomic(&script, RAYS_SCRIPT)?;
+    let script =
+        std::path::absolute(&script).map_err(|e| Error::io(&script, "could not resolve", e))?;
+    let runner = MitsubaRunner {
+        python: &python,
+        variant,
+        script: &script,
+        export_dir: &export_dir,
+    };
+    let options = RenderOptions {
+        spp,
+        seed: scene.film.seed,
+        sampler: scene.film.sampler,
+    };
+    let (closest, shadow) = crate::bench::record_rays(&scene, options);
+    let copies = copies.max(1);
+    let repeats = repeats.max(1);
+    let mut pairs = Vec::new();
+    for (kind, name, rays) in [
+        ("closest", "closest hit", &closest),
+        ("shadow", "shadow", &shadow),
+    ] {
+        let file = std::path::absolute(dir.join(format!("{kind}-rays.bin")))
+            .map_err(|e| Error::io(dir, "could not resolve", e))?;
+        crate::output::write_bytes_atomic(&file, &ray_records(rays))?;
+        let traced = runner.trace(&file, kind, copies, repeats)?;
+        let hit = |r: &Ray| match kind {
+            "closest" => scene.intersect(r).is_some(),
+            _ => scene.occluded(r),
+        };
+        let mut lucent_seconds = f64::INFINITY;
+        let mut lucent_hits = 0;
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let mut found = 0;
+            for _ in 0..copies {
+                found = rays
+                    .par_chunks(4096)
+                    .map(|c| c.iter().filter(|r| hit(r)).count())
+                    .sum();
+            }
+            lucent_seconds = lucent_seconds.min(start.elapsed().as_secs_f64());
+            lucent_hits = found;
+        }
+        let traced_rays = (rays.len() * copies).max(1) as f64;
+        let lucent_ns = lucent_seconds * 1e9 / traced_rays;
+        let mitsuba_ns = traced.seconds * 1e9 / traced.rays.max(1) as f64;
+        pairs.push(SearchPair {
+            scene: scene_path.display().to_string(),
+            kind: name,
+            rays: rays.len(),
+            copies,
+            lucent_ns_per_ray: lucent_ns,
+            mitsuba_ns_per_ray: mitsuba_ns,
+            ratio: lucent_ns / mitsuba_ns,
+            lucent_hits,
+            mitsuba_hits: traced.hits,
+            mitsuba: traced.mitsuba,
+        });
+    }
+    Ok(pairs)
+}
+
+/// The rays as the ray script reads them: little-endian f32 origin, direction and tmax.
+fn ray_records(rays: &[Ray]) -> Vec<u8> {
+    rays.iter()
+        .flat_map(|r| {
+            [
+                r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z, r.tmax,
+            ]
+        })
+        .flat_map(f32::to_le_bytes)
+        .collect()
+}
+
+/// The pairs as a Markdown table.
+pub fn to_markdown(pairs: &[SearchPair]) -> String {
+    let mut s = String::from(
+        "| scene | search | rays | lucent ns / ray | Mitsuba ns / ray | ratio | hits: lucent, Mitsuba |\n|---|---|---:|---:|---:|---:|---|\n",
+    );
+    for p in pairs {
+        s += &format!(
+            "| {} | {} | {} × {} | {:.1} | {:.1} | {:.2} | {}, {} |\n",
+            p.scene,
+            p.kind,
+            p.rays,
+            p.copies,
+            p.lucent_ns_per_ray,
+            p.mitsuba_ns_per_ray,
+            p.ratio,
+            p.lucent_hits,
+            p.mitsuba_hits
+        );
+    }
+    s
+}
