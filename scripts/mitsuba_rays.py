@@ -5,8 +5,9 @@ LLVM variants), to time the searches alone.
 
 RAYS.bin holds little-endian float32 records (origin xyz, direction xyz, tmax; tmax may be
 infinite). KIND is "closest" (`ray_intersect_preliminary`) or "shadow" (`ray_test`). The rays
-are traced COPIES times over in one wavefront, REPEATS times; prints one JSON object: the
-Mitsuba version, the fastest pass's wall seconds and the hits (or blocked rays) of one copy.
+are traced COPIES times over in one wavefront, REPEATS times after one untimed pass (which
+compiles the LLVM kernels); prints one JSON object: the Mitsuba version, the fastest timed
+pass's wall seconds and the hits (or blocked rays) of one copy.
 Run by `lucent bench-mitsuba --searches`.
 """
 import json
@@ -32,7 +33,7 @@ def main():
     o = o + d * 1e-4
     tmax = np.where(np.isfinite(tmax), np.maximum(tmax - 2e-4, 0.0), 1e30).astype("f4")
     best, found = float("inf"), 0
-    for _ in range(repeats):
+    for k in range(repeats + 1):
         ray = mi.Ray3f(mi.Point3f(o[:, 0], o[:, 1], o[:, 2]),
                        mi.Vector3f(d[:, 0], d[:, 1], d[:, 2]), mi.Float(tmax), 0.0,
                        mi.Color0f())
@@ -46,7 +47,8 @@ def main():
         dr.eval(hit)
         # The LLVM backend runs kernels asynchronously: wait for this one before the clock.
         dr.sync_thread()
-        best = min(best, time.perf_counter() - t0)
+        if k > 0:
+            best = min(best, time.perf_counter() - t0)
         found = int(np.asarray(hit)[: len(records) // copies].sum())
     print(json.dumps({"mitsuba": mi.__version__, "variant": variant, "seconds": best,
                       "hits": found, "rays": len(records)}))

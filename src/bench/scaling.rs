@@ -116,11 +116,9 @@ pub struct RendererScalingRow {
 /// The scenes the renderer is timed on, with `SUBDIVISIONS` for the sphere's level: a rough
 /// glass sphere under a sky, path traced (camera rays, refractions into and out of the sphere,
 /// rays inside it, shadow rays: what a render of a large mesh traces), and the harness's
-/// marble sphere, walked (`scenes/harness/marble.toml` at fewer samples).
-const RENDERER_SCENES: [(&str, &str); 2] = [
-    (
-        "rough glass, path traced",
-        r#"
+/// marble sphere, walked.
+fn renderer_scenes() -> [(&'static str, String); 2] {
+    const GLASS: &str = r#"
 scale_mm_per_unit = 100.0
 [camera]
 position = [0.0, 0.0, 4.0]
@@ -143,48 +141,24 @@ subdivisions = SUBDIVISIONS
 [[lights]]
 type = "environment"
 radiance = [0.5, 0.5, 0.5]
-"#,
-    ),
-    (
-        "marble, random walk",
-        r#"
-scale_mm_per_unit = 10.0
-[camera]
-position = [0.0, 0.0, 4.5]
-target = [0.0, 0.0, 0.0]
-fov_deg = 30.0
-[film]
-width = 48
-height = 48
-spp = 8
-[integrator]
-max_depth = 16
-[materials.marble]
-type = "translucent"
-preset = "marble"
-model = "random-walk"
-[materials.lamp]
-type = "emitter"
-radiance = [4.0, 4.0, 4.0]
-[[objects]]
-shape = "sphere"
-material = "marble"
-subdivisions = SUBDIVISIONS
-[[objects]]
-shape = "quad"
-material = "lamp"
-translate = [1.5, 2.5, 2.0]
-rotate_deg = [150.0, 0.0, -30.0]
-scale = 2.0
-[[lights]]
-type = "environment"
-radiance = [0.5, 0.5, 0.5]
-"#,
-    ),
-];
+"#;
+    const MARBLE: &str = include_str!("../../scenes/harness/marble.toml");
+    let marble = MARBLE.replacen(
+        "material = \"marble\"\n",
+        "material = \"marble\"\nsubdivisions = SUBDIVISIONS\n",
+        1,
+    );
+    [
+        ("rough glass, path traced", GLASS.to_string()),
+        ("marble, random walk", marble),
+    ]
+}
+
+/// Samples per pixel of each timed render.
+const RENDERER_SPP: u32 = 8;
 
 /// The renderer's per-ray and per-sample cost against the sphere's size, on each of
-/// [`RENDERER_SCENES`] at each subdivision level: the fastest of `repeats` renders, on the
+/// [`renderer_scenes`] at each subdivision level: the fastest of `repeats` renders, on the
 /// current rayon pool. The bare rows of [`scaling`] are the searches' worst case (all rays
 /// cold in cache, chords in random directions); these are what a render of the mesh costs.
 pub fn renderer_scaling(
@@ -192,14 +166,14 @@ pub fn renderer_scaling(
     repeats: usize,
 ) -> crate::Result<Vec<RendererScalingRow>> {
     let mut rows = Vec::new();
-    for (name, text) in RENDERER_SCENES {
+    for (name, text) in renderer_scenes() {
         for &s in subdivisions {
             let text = text.replace("SUBDIVISIONS", &s.to_string());
             let path = std::path::Path::new("(lucent bench --scaling)");
             let desc = crate::scene::desc::SceneDesc::parse(&text, path)?;
             let scene = crate::scene::build::build_scene(&desc, path)?;
             let options = RenderOptions {
-                spp: scene.film.spp,
+                spp: RENDERER_SPP,
                 seed: scene.film.seed,
                 sampler: scene.film.sampler,
             };
@@ -227,8 +201,8 @@ mod tests {
     use super::*;
 
     /// The benchmark's scene texts stay valid scenes, and each render draws every sample of
-    /// its film (96² and 48² pixels at 8 spp) on a sphere of 20·4ⁿ triangles (the marble scene
-    /// has its lamp's two more).
+    /// its film (96² and 48² pixels at 8 spp) on a sphere of 20·4ⁿ triangles (the marble scene,
+    /// the harness's with the sphere's level written in, has its lamp's two more).
     #[test]
     fn renderer_scaling_renders_every_sample_of_each_scene() {
         let rows = renderer_scaling(&[1], 1).unwrap();

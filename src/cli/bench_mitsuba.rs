@@ -68,19 +68,30 @@ pub fn run(a: BenchMitsubaArgs) -> Result<()> {
     let pairs = super::with_spinner("rendering each scene with Mitsuba 3 and lucent", || {
         lucent::harness::paired::pairs(&scenes, &a.out, &options)
     })?;
-    let json = serde_json::to_string_pretty(&pairs).expect("numbers serialize");
-    lucent::output::write_text_atomic(&a.out.join("bench-mitsuba.json"), &json)?;
+    let heading = format!(
+        "lucent against Mitsuba 3 ({}), {} spp per timed render; equal-error ratios against a {}-spp Mitsuba reference",
+        a.variant, a.spp, a.reference_spp
+    );
     let markdown = lucent::harness::paired::to_markdown(&pairs);
-    lucent::output::write_text_atomic(&a.out.join("bench-mitsuba.md"), &markdown)?;
+    report(&a, "bench-mitsuba", &pairs, &markdown, &heading)
+}
+
+/// Writes the table as `OUT/NAME.json` and `OUT/NAME.md`, and prints the JSON (`--json`) or
+/// the heading and the Markdown.
+fn report(
+    a: &BenchMitsubaArgs,
+    name: &str,
+    rows: &impl serde::Serialize,
+    markdown: &str,
+    heading: &str,
+) -> Result<()> {
+    let json = serde_json::to_string_pretty(rows).expect("numbers serialize");
+    lucent::output::write_text_atomic(&a.out.join(format!("{name}.json")), &json)?;
+    lucent::output::write_text_atomic(&a.out.join(format!("{name}.md")), markdown)?;
     if a.json {
         out!("{json}");
     } else {
-        out!(
-            "lucent against Mitsuba 3 ({}), {} spp per timed render; equal-error ratios against a {}-spp Mitsuba reference",
-            a.variant,
-            a.spp,
-            a.reference_spp
-        );
+        out!("{heading}");
         out!("{}", markdown.trim_end());
     }
     Ok(())
@@ -110,19 +121,10 @@ fn run_searches(a: &BenchMitsubaArgs) -> Result<()> {
             },
         )?);
     }
-    let json = serde_json::to_string_pretty(&pairs).expect("numbers serialize");
-    lucent::output::write_text_atomic(&a.out.join("searches.json"), &json)?;
+    let heading = format!(
+        "lucent's BVH searches against Mitsuba 3's ({}) on the renderer's recorded rays; fastest of {} passes, wall time per ray on all threads",
+        a.variant, a.rounds
+    );
     let markdown = lucent::harness::searches::to_markdown(&pairs);
-    lucent::output::write_text_atomic(&a.out.join("searches.md"), &markdown)?;
-    if a.json {
-        out!("{json}");
-    } else {
-        out!(
-            "lucent's BVH searches against Mitsuba 3's ({}) on the renderer's recorded rays; fastest of {} passes, wall time per ray on all threads",
-            a.variant,
-            a.rounds
-        );
-        out!("{}", markdown.trim_end());
-    }
-    Ok(())
+    report(a, "searches", &pairs, &markdown, &heading)
 }

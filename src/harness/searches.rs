@@ -38,8 +38,8 @@ pub struct SearchPair {
 
 /// Records the rays of a `spp`-sample render of the scene at `scene_path` (translucent
 /// objects walked, as the harness renders them), writes them and the exported scene into
-/// `dir`, and times both searches on them: the fastest of `repeats` passes, each tracing the
-/// rays `copies` times over. Needs a vectorized (LLVM) variant: the scalar ones trace one
+/// `dir`, and times both searches on them: the fastest of `repeats` passes after an untimed
+/// one, each tracing the rays `copies` times over. Needs a vectorized (LLVM) variant: the scalar ones trace one
 /// ray per Python call.
 pub fn compare(
     scene_path: &Path,
@@ -100,7 +100,8 @@ pub fn compare(
         };
         let mut lucent_seconds = f64::INFINITY;
         let mut lucent_hits = 0;
-        for _ in 0..repeats {
+        // One untimed pass first, as on Mitsuba's side (where it compiles the kernels).
+        for pass in 0..=repeats {
             let start = Instant::now();
             let mut found = 0;
             for _ in 0..copies {
@@ -109,7 +110,9 @@ pub fn compare(
                     .map(|c| c.iter().filter(|r| hit(r)).count())
                     .sum();
             }
-            lucent_seconds = lucent_seconds.min(start.elapsed().as_secs_f64());
+            if pass > 0 {
+                lucent_seconds = lucent_seconds.min(start.elapsed().as_secs_f64());
+            }
             lucent_hits = found;
         }
         let traced_rays = (rays.len() * copies).max(1) as f64;
