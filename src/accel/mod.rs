@@ -89,6 +89,24 @@ pub struct TraversalCounts {
     pub triangles: u64,
 }
 
+/// A query ray moved back along itself by `shift` (see [`Accel::shifted_ray`]), with its
+/// segment's end on the same scale.
+struct ShiftedRay {
+    origin: Vec3A,
+    dir: Vec3A,
+    tmax: f32,
+    shift: f32,
+}
+
+impl ShiftedRay {
+    /// As obvhs's ray, for its traversals (the fallback and the comparisons). Built only
+    /// there: its reciprocal direction costs three divisions that lucent's traversal, which
+    /// has its own, does not need.
+    fn to_obvhs(&self) -> obvhs::ray::Ray {
+        obvhs::ray::Ray::new(self.origin, self.dir, 0.0, self.tmax)
+    }
+}
+
 pub struct Accel {
     bvh: Option<CwBvh>,
     /// Triangle vertices in BVH primitive order, so traversal reads them sequentially.
@@ -181,16 +199,17 @@ impl Accel {
     /// lucent's own traversal ([`traverse`]) culls at 0, not 1e-4, but takes the same shifted
     /// ray: every box that holds a hit then has an exit distance of at least `shift`, far above
     /// the rounding of the slab test, and obvhs's traversal stays a drop-in fallback.
-    fn obvhs_ray(ray: &Ray) -> (obvhs::ray::Ray, f32) {
+    fn shifted_ray(ray: &Ray) -> ShiftedRay {
         const CULL_GUARD: f32 = 2e-4;
         // Large coordinates round a small step away: the shift also covers a few ulps.
         let shift = CULL_GUARD + ray.origin.abs().max_element() * 4.0 * f32::EPSILON;
         let dir = ray.dir + Vec3::ZERO;
-        let origin = ray.origin - dir * shift;
-        (
-            obvhs::ray::Ray::new(origin.into(), dir.into(), 0.0, ray.tmax + shift),
+        ShiftedRay {
+            origin: (ray.origin - dir * shift).into(),
+            dir: dir.into(),
+            tmax: ray.tmax + shift,
             shift,
-        )
+        }
     }
 
     /// The closest hit in (0, tmax), beyond the rounding error of t.
@@ -221,23 +240,18 @@ impl Accel {
         counter: &mut impl traverse::Counter,
     ) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
-        let wr = WatertightRay::new(ray.origin, ray.dir);
-        let (traversal, shift) = Self::obvhs_ray(ray);
-        let mut best = (0.0f32, 0.0f32, 0.0f32);
-        // Distances on the traversal's scale (true t + shift).
-        let mut test = |slot: u32, tmax: f32| {
-            if skip != u32::MAX && self.scene_index[slot as usize] == skip {
-                return None;
-            }
-            match wr.intersect_with(&self.triangles[slot as usize], ray.tmax, conservative) {
-                Some((t, b1, b2)) if t + shift < tmax => {
-                    best = (t, b1, b2);
-                    Some(t + shift)
-                }
-                _ => None,
-            }
+        let traversal = Self::shifted_ray(ray);
+        let shift = traversal.shift;
+        let mut test = ClosestTest {
+            accel: self,
+            wr: WatertightRay::new(ray.origin, ray.dir),
+            ray_tmax: ray.tmax,
+            shift,
+            skip,
+            conservative,
+            best: (0.0, 0.0, 0.0),
         };
-        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
         let slot = match traverse::closest(
             bvh,
             &node_ray,
@@ -247,16 +261,9 @@ impl Accel {
             counter,
         ) {
             Some(found) => found.map(|(slot, _)| slot),
-            None => self.obvhs_closest(bvh, traversal, &mut test),
+            None => self.obvhs_closest(bvh, traversal.to_obvhs(), &mut test),
         };
-        // `best` holds the last accepted hit, which is the closest, since a hit is only
-        // accepted if it is nearer than every one before it.
-        slot.map(|slot| Hit {
-            t: best.0,
-            triangle: self.scene_index[slot as usize],
-            b1: best.1,
-            b2: best.2,
-        })
+        slot.map(|slot| test.hit(slot))
     }
 
     /// obvhs's own closest-hit traversal, for a tree deeper than lucent's traversal stack.
@@ -264,11 +271,12 @@ impl Accel {
         &self,
         bvh: &CwBvh,
         traversal: obvhs::ray::Ray,
-        test: &mut impl FnMut(u32, f32) -> Option<f32>,
+        test: &mut ClosestTest,
     ) -> Option<u32> {
+        use traverse::LeafTest;
         let mut hit = RayHit::none();
         bvh.ray_traverse(traversal, &mut hit, |r, id| {
-            test(id as u32, r.tmax).unwrap_or(f32::INFINITY)
+            test.test(id as u32, r.tmax).unwrap_or(f32::INFINITY)
         })
         .then_some(hit.primitive_id)
     }
@@ -277,24 +285,19 @@ impl Accel {
     /// and the tests' comparison with lucent's.
     pub fn intersect_by_obvhs(&self, ray: &Ray) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
-        let wr = WatertightRay::new(ray.origin, ray.dir);
-        let (traversal, shift) = Self::obvhs_ray(ray);
-        let mut best = (0.0f32, 0.0f32, 0.0f32);
-        let slot = self.obvhs_closest(bvh, traversal, &mut |slot, tmax| match wr
-            .intersect(&self.triangles[slot as usize], ray.tmax)
-        {
-            Some((t, b1, b2)) if t + shift < tmax => {
-                best = (t, b1, b2);
-                Some(t + shift)
-            }
-            _ => None,
-        })?;
-        Some(Hit {
-            t: best.0,
-            triangle: self.scene_index[slot as usize],
-            b1: best.1,
-            b2: best.2,
-        })
+        let traversal = Self::shifted_ray(ray);
+        let shift = traversal.shift;
+        let mut test = ClosestTest {
+            accel: self,
+            wr: WatertightRay::new(ray.origin, ray.dir),
+            ray_tmax: ray.tmax,
+            shift,
+            skip: u32::MAX,
+            conservative: true,
+            best: (0.0, 0.0, 0.0),
+        };
+        let slot = self.obvhs_closest(bvh, traversal.to_obvhs(), &mut test)?;
+        Some(test.hit(slot))
     }
 
     /// True if anything lies in (0, tmax).
@@ -303,14 +306,14 @@ impl Accel {
             return false;
         };
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        let (traversal, _) = Self::obvhs_ray(ray);
-        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let traversal = Self::shifted_ray(ray);
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
         let blocks = |slot: u32| {
             wr.intersect(&self.triangles[slot as usize], ray.tmax)
                 .is_some()
         };
         traverse::occluded(bvh, &node_ray, traversal.tmax, blocks).unwrap_or_else(|| {
-            !bvh.ray_traverse_miss(traversal, |_, id| {
+            !bvh.ray_traverse_miss(traversal.to_obvhs(), |_, id| {
                 if blocks(id as u32) {
                     0.0
                 } else {
@@ -326,8 +329,9 @@ impl Accel {
             return false;
         };
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        let (traversal, shift) = Self::obvhs_ray(ray);
-        !bvh.ray_traverse_miss(traversal, |_, id| {
+        let traversal = Self::shifted_ray(ray);
+        let shift = traversal.shift;
+        !bvh.ray_traverse_miss(traversal.to_obvhs(), |_, id| {
             wr.intersect(&self.triangles[id], ray.tmax)
                 .map_or(f32::INFINITY, |h| h.0 + shift)
         })
@@ -340,7 +344,7 @@ impl Accel {
         out.clear();
         let Some(bvh) = self.bvh.as_ref() else { return };
         let wr = WatertightRay::new(ray.origin, ray.dir);
-        let (traversal, _) = Self::obvhs_ray(ray);
+        let traversal = Self::shifted_ray(ray);
         let crossing = |slot: u32, keep: &mut dyn FnMut(u32) -> bool| {
             let triangle = self.scene_index[slot as usize];
             if !keep(triangle) {
@@ -354,17 +358,69 @@ impl Accel {
                 b2,
             })
         };
-        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.direction);
+        let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
         let complete = traverse::every(bvh, &node_ray, traversal.tmax, |slot| {
             out.extend(crossing(slot, &mut keep))
         });
         if !complete {
             out.clear();
-            bvh.ray_traverse_anyhit(traversal, |_, id| {
+            bvh.ray_traverse_anyhit(traversal.to_obvhs(), |_, id| {
                 out.extend(crossing(id as u32, &mut keep))
             });
         }
         merge_coincident_hits(ray, out);
+    }
+}
+
+/// A closest-hit search's triangle test and the nearest hit it has accepted. A struct with an
+/// always-inlined method rather than a closure: whether LLVM inlined a closure of this size
+/// into the search flipped with unrelated changes (once costing 20 million instructions on a
+/// 16-spp surface render).
+struct ClosestTest<'a> {
+    accel: &'a Accel,
+    wr: WatertightRay,
+    /// The segment's end on the true ray's scale.
+    ray_tmax: f32,
+    /// The traversal's origin shift (see [`Accel::shifted_ray`]): traversal t = true t + shift.
+    shift: f32,
+    /// A scene triangle never to report (`u32::MAX`: none).
+    skip: u32,
+    conservative: bool,
+    /// The last accepted hit's (t, b1, b2): the closest, since a hit is only accepted if it
+    /// is nearer than every one before it.
+    best: (f32, f32, f32),
+}
+
+impl traverse::LeafTest for ClosestTest<'_> {
+    #[inline(always)]
+    fn test(&mut self, slot: u32, tmax: f32) -> Option<f32> {
+        let accel = self.accel;
+        if self.skip != u32::MAX && accel.scene_index[slot as usize] == self.skip {
+            return None;
+        }
+        let triangle = &accel.triangles[slot as usize];
+        match self
+            .wr
+            .intersect_with(triangle, self.ray_tmax, self.conservative)
+        {
+            Some((t, b1, b2)) if t + self.shift < tmax => {
+                self.best = (t, b1, b2);
+                Some(t + self.shift)
+            }
+            _ => None,
+        }
+    }
+}
+
+impl ClosestTest<'_> {
+    /// The accepted hit, found in BVH primitive `slot`.
+    fn hit(&self, slot: u32) -> Hit {
+        Hit {
+            t: self.best.0,
+            triangle: self.accel.scene_index[slot as usize],
+            b1: self.best.1,
+            b2: self.best.2,
+        }
     }
 }
 

@@ -13,7 +13,7 @@
 //! Robustness: slab distances use reciprocals of directions clamped away from zero (so that no
 //! 0·∞ arises), and a child's exit distance is enlarged by 2γ₃ relative (the conservative slab
 //! test of pbrt-v4, Pharr, Jakob & Humphreys 2023, section 6.8.2), so a box is never missed by
-//! rounding. The caller's origin shift (see `Accel::obvhs_ray`) keeps every box that holds a
+//! rounding. The caller's origin shift (see `Accel::shifted_ray`) keeps every box that holds a
 //! hit in (0, tmax) at an exit distance well above zero.
 
 use glam::Vec3A;
@@ -277,6 +277,12 @@ pub fn occluded(
     .then_some(blocked)
 }
 
+/// A closest-hit search's primitive test: `test(slot, tmax)` intersects BVH primitive `slot`
+/// and returns its distance if it is below `tmax` (distances on the scale of the search's ray).
+pub trait LeafTest {
+    fn test(&mut self, slot: u32, tmax: f32) -> Option<f32>;
+}
+
 /// What a traversal reports as it goes: a no-op for the renderer (`()`, compiled away), counts
 /// for the benchmark.
 pub trait Counter {
@@ -295,8 +301,7 @@ impl Counter for super::TraversalCounts {
     }
 }
 
-/// Closest-hit traversal, nearest child first. `test(slot, tmax)` intersects BVH primitive `slot` and returns its
-/// distance if it is below `tmax` (distances on the scale of `ray`). Returns the slot and
+/// Closest-hit traversal, nearest child first, testing primitives with `test`. Returns the slot and
 /// distance of the closest hit below `tmax`, or `Some(None)` for a miss; `None` if the tree was
 /// too deep for the fixed stack (the caller then uses obvhs's traversal).
 #[inline(always)]
@@ -304,7 +309,7 @@ pub fn closest(
     bvh: &CwBvh,
     ray: &NodeRay,
     tmax: f32,
-    mut test: impl FnMut(u32, f32) -> Option<f32>,
+    test: &mut impl LeafTest,
     prefetch_leaf: impl Fn(u32, u32),
     counter: &mut impl Counter,
 ) -> Option<Option<(u32, f32)>> {
@@ -350,7 +355,7 @@ pub fn closest(
             let first = (current & !LEAF) >> 2;
             for slot in first..first + (current & 3) {
                 counter.triangle();
-                if let Some(t) = test(slot, best_t) {
+                if let Some(t) = test.test(slot, best_t) {
                     best_t = t;
                     best = Some((slot, t));
                 }
