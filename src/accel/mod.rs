@@ -241,16 +241,7 @@ impl Accel {
     ) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let traversal = Self::shifted_ray(ray);
-        let shift = traversal.shift;
-        let mut test = ClosestTest {
-            accel: self,
-            wr: WatertightRay::new(ray.origin, ray.dir),
-            ray_tmax: ray.tmax,
-            shift,
-            skip,
-            conservative,
-            best: (0.0, 0.0, 0.0),
-        };
+        let mut test = ClosestTest::new(self, ray, traversal.shift, skip, conservative);
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
         let slot = match traverse::closest(
             bvh,
@@ -286,16 +277,7 @@ impl Accel {
     pub fn intersect_by_obvhs(&self, ray: &Ray) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let traversal = Self::shifted_ray(ray);
-        let shift = traversal.shift;
-        let mut test = ClosestTest {
-            accel: self,
-            wr: WatertightRay::new(ray.origin, ray.dir),
-            ray_tmax: ray.tmax,
-            shift,
-            skip: u32::MAX,
-            conservative: true,
-            best: (0.0, 0.0, 0.0),
-        };
+        let mut test = ClosestTest::new(self, ray, traversal.shift, u32::MAX, true);
         let slot = self.obvhs_closest(bvh, traversal.to_obvhs(), &mut test)?;
         Some(test.hit(slot))
     }
@@ -412,7 +394,19 @@ impl traverse::LeafTest for ClosestTest<'_> {
     }
 }
 
-impl ClosestTest<'_> {
+impl<'a> ClosestTest<'a> {
+    fn new(accel: &'a Accel, ray: &Ray, shift: f32, skip: u32, conservative: bool) -> Self {
+        ClosestTest {
+            accel,
+            wr: WatertightRay::new(ray.origin, ray.dir),
+            ray_tmax: ray.tmax,
+            shift,
+            skip,
+            conservative,
+            best: (0.0, 0.0, 0.0),
+        }
+    }
+
     /// The accepted hit, found in BVH primitive `slot`.
     fn hit(&self, slot: u32) -> Hit {
         Hit {
