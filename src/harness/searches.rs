@@ -94,9 +94,14 @@ pub fn compare(
             .map_err(|e| Error::io(dir, "could not resolve", e))?;
         crate::output::write_bytes_atomic(&file, &ray_records(rays))?;
         let traced = runner.trace(&file, kind, copies, repeats)?;
-        let hit = |r: &Ray| match kind {
-            "closest" => scene.intersect(r).is_some(),
-            _ => scene.occluded(r),
+        // Decided once, not per ray: lucent's side should time the search alone.
+        let closest_hit = kind == "closest";
+        let hit = |r: &Ray| {
+            if closest_hit {
+                scene.intersect(r).is_some()
+            } else {
+                scene.occluded(r)
+            }
         };
         let mut lucent_seconds = f64::INFINITY;
         let mut lucent_hits = 0;
