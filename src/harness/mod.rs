@@ -131,28 +131,75 @@ fn with_model(desc: &SceneDesc, model: ModelKind) -> SceneDesc {
     d
 }
 
-/// Runs the harness on the scene at `scene_path`, writing every image into `dir`.
-pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessReport> {
+/// A scene made ready for Mitsuba 3: parsed, built as the random walk sees it (Mitsuba renders
+/// the medium itself), exported into `dir/mitsuba`, and a Mitsuba script written beside it.
+struct Prepared {
+    /// The scene as written (with the harness's spp, if one was given).
+    desc: SceneDesc,
+    /// The scene as exported: every translucent material walked.
+    scene: crate::scene::Scene,
+    exported: crate::export::mitsuba::Exported,
+    python: PathBuf,
+    export_dir: PathBuf,
+    /// The script's absolute path (Mitsuba runs in the export folder).
+    script: PathBuf,
+}
+
+fn prepare(
+    scene_path: &Path,
+    dir: &Path,
+    python: Option<&Path>,
+    variant: &str,
+    spp: Option<u32>,
+    (script_name, script_text): (&str, &str),
+) -> Result<Prepared> {
     crate::output::check_folder_destination(dir)?;
-    let python = find_python(o.python.as_deref(), &o.variant)?;
+    let python = find_python(python, variant)?;
     let text = crate::scene::read_scene_text(scene_path)?;
     let mut desc = SceneDesc::parse(&text, scene_path)?;
-    desc.film.spp = o.spp;
-    let translucent = desc
-        .materials
-        .values()
-        .any(|m| matches!(m, MaterialDesc::Translucent { .. }));
-    // Mitsuba renders the medium itself: the scene as the random walk sees it.
+    if let Some(spp) = spp {
+        desc.film.spp = spp;
+    }
     let walk = with_model(&desc, ModelKind::RandomWalk);
     let scene = crate::scene::build::build_scene(&walk, scene_path)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "could not create the folder", e))?;
     let export_dir = dir.join("mitsuba");
     let exported = crate::export::mitsuba::export(&walk, &scene, scene_path, &export_dir, false)?;
-    let script = dir.join("mitsuba_render.py");
-    crate::output::write_text_atomic(&script, mitsuba::SCRIPT)?;
-    // Mitsuba runs in the export folder.
+    let script = dir.join(script_name);
+    crate::output::write_text_atomic(&script, script_text)?;
     let script =
         std::path::absolute(&script).map_err(|e| Error::io(&script, "could not resolve", e))?;
+    Ok(Prepared {
+        desc,
+        scene,
+        exported,
+        python,
+        export_dir,
+        script,
+    })
+}
+
+/// Runs the harness on the scene at `scene_path`, writing every image into `dir`.
+pub fn run(scene_path: &Path, dir: &Path, o: &HarnessOptions) -> Result<HarnessReport> {
+    let Prepared {
+        desc,
+        scene,
+        exported,
+        python,
+        export_dir,
+        script,
+    } = prepare(
+        scene_path,
+        dir,
+        o.python.as_deref(),
+        &o.variant,
+        Some(o.spp),
+        ("mitsuba_render.py", mitsuba::SCRIPT),
+    )?;
+    let translucent = desc
+        .materials
+        .values()
+        .any(|m| matches!(m, MaterialDesc::Translucent { .. }));
 
     let seeds = [1u64, 2];
     let runner = MitsubaRunner {

@@ -5,12 +5,10 @@
 //! rays, which checks the two searches against each other; the times say how much of a
 //! render's time per sample is the search.
 
-use super::find_python;
 use super::mitsuba::{MitsubaRunner, RAYS_SCRIPT};
 use crate::accel::Ray;
 use crate::error::{Error, Result};
 use crate::render::RenderOptions;
-use crate::scene::desc::SceneDesc;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
@@ -39,8 +37,8 @@ pub struct SearchPair {
 /// Records the rays of a `spp`-sample render of the scene at `scene_path` (translucent
 /// objects walked, as the harness renders them), writes them and the exported scene into
 /// `dir`, and times both searches on them: the fastest of `repeats` passes after an untimed
-/// one, each tracing the rays `copies` times over. Needs a vectorized (LLVM) variant: the scalar ones trace one
-/// ray per Python call.
+/// one, each tracing the rays `copies` times over. Needs a vectorized (LLVM) variant: the
+/// scalar ones trace one ray per Python call.
 pub fn compare(
     scene_path: &Path,
     dir: &Path,
@@ -58,19 +56,20 @@ pub fn compare(
             "use --variant llvm_ad_rgb",
         ));
     }
-    crate::output::check_folder_destination(dir)?;
-    let python = find_python(python, variant)?;
-    let text = crate::scene::read_scene_text(scene_path)?;
-    let desc = SceneDesc::parse(&text, scene_path)?;
-    let walk = super::with_model(&desc, crate::profile::ModelKind::RandomWalk);
-    let scene = crate::scene::build::build_scene(&walk, scene_path)?;
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "could not create the folder", e))?;
-    let export_dir = dir.join("mitsuba");
-    crate::export::mitsuba::export(&walk, &scene, scene_path, &export_dir, false)?;
-    let script = dir.join("mitsuba_rays.py");
-    crate::output::write_text_atomic(&script, RAYS_SCRIPT)?;
-    let script =
-        std::path::absolute(&script).map_err(|e| Error::io(&script, "could not resolve", e))?;
+    let super::Prepared {
+        scene,
+        python,
+        export_dir,
+        script,
+        ..
+    } = super::prepare(
+        scene_path,
+        dir,
+        python,
+        variant,
+        None,
+        ("mitsuba_rays.py", RAYS_SCRIPT),
+    )?;
     let runner = MitsubaRunner {
         python: &python,
         variant,
