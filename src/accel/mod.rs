@@ -6,8 +6,9 @@
 
 mod build;
 mod clearance;
-mod traverse;
+pub mod traverse;
 mod watertight;
+mod wide;
 
 pub use clearance::NearTriangle;
 
@@ -109,6 +110,8 @@ impl ShiftedRay {
 
 pub struct Accel {
     bvh: Option<CwBvh>,
+    /// The CwBvh's nodes decoded for lucent's traversal (empty without a tree).
+    wide: Vec<wide::WideNode>,
     /// Triangle vertices in BVH primitive order, so traversal reads them sequentially.
     triangles: Vec<[Vec3A; 3]>,
     /// BVH primitive slot to the scene's triangle index.
@@ -131,6 +134,7 @@ impl Accel {
         if indices.is_empty() {
             return Accel {
                 bvh: None,
+                wide: Vec::new(),
                 triangles: Vec::new(),
                 scene_index: Vec::new(),
                 build_time: start.elapsed(),
@@ -165,6 +169,7 @@ impl Accel {
             [t.v0, t.v1, t.v2]
         }));
         Accel {
+            wide: wide::decode(&bvh),
             bvh: Some(bvh),
             triangles,
             scene_index,
@@ -172,13 +177,11 @@ impl Accel {
         }
     }
 
-    /// Asks for the triangles of a leaf (primitive slots `first..first + count`) ahead of
-    /// their tests: traversal of a large mesh waits on memory.
+    /// Where the triangles of a leaf (primitive slots from `first`) start, for traversal to
+    /// ask for them ahead of their tests: traversal of a large mesh waits on memory.
     #[inline(always)]
-    fn prefetch_leaf(&self, first: u32, count: u32) {
-        if let Some(leaf) = self.triangles.get(first as usize..(first + count) as usize) {
-            traverse::prefetch(leaf);
-        }
+    fn leaf_address(&self, first: u32) -> *const u8 {
+        self.triangles.as_ptr().wrapping_add(first as usize).cast()
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -244,11 +247,11 @@ impl Accel {
         let mut test = ClosestTest::new(self, ray, traversal.shift, skip, conservative);
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
         let slot = match traverse::closest(
-            bvh,
+            &self.wide,
             &node_ray,
             traversal.tmax,
             &mut test,
-            |first, count| self.prefetch_leaf(first, count),
+            |first| self.leaf_address(first),
             counter,
         ) {
             Some(found) => found.map(|(slot, _)| slot),
@@ -294,7 +297,7 @@ impl Accel {
             wr.intersect(&self.triangles[slot as usize], ray.tmax)
                 .is_some()
         };
-        traverse::occluded(bvh, &node_ray, traversal.tmax, blocks).unwrap_or_else(|| {
+        traverse::occluded(&self.wide, &node_ray, traversal.tmax, blocks).unwrap_or_else(|| {
             !bvh.ray_traverse_miss(traversal.to_obvhs(), |_, id| {
                 if blocks(id as u32) {
                     0.0
@@ -341,7 +344,7 @@ impl Accel {
             })
         };
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
-        let complete = traverse::every(bvh, &node_ray, traversal.tmax, |slot| {
+        let complete = traverse::every(&self.wide, &node_ray, traversal.tmax, |slot| {
             out.extend(crossing(slot, &mut keep))
         });
         if !complete {

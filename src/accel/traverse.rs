@@ -1,28 +1,26 @@
 //! lucent's own traversal of obvhs's compressed-wide BVH (issue 14: obvhs stays the BVH, used at
-//! its best). obvhs 0.4 tests a node's 8 quantized child boxes 4 at a time, building each lane
-//! from a scalar byte conversion, and visits hit children in the fixed octant order baked into
-//! the tree; its closest-hit search therefore cannot drop a stacked child that lies beyond the
-//! closest hit found since. This traversal
-//! - tests all 8 child boxes at once, decoding each axis's bytes in one widening conversion
-//!   (the loops below are written so that they vectorize to 8 lanes under AVX2), and
+//! its best), over its nodes decoded into [`WideNode`]s. obvhs 0.4 tests a node's 8 quantized
+//! child boxes 4 at a time, building each lane from a scalar byte conversion, and visits hit
+//! children in the fixed octant order baked into the tree; its closest-hit search therefore
+//! cannot drop a stacked child that lies beyond the closest hit found since. This traversal
+//! - tests all 8 child boxes at once (the loops below are written so that they vectorize to 8
+//!   lanes under AVX2, and the AVX2 build uses intrinsics), and
 //! - for closest hits keeps each stacked child's entry distance and visits children nearest
 //!   first, skipping any that starts beyond the closest hit found so far (the ordered traversal
 //!   of Embree, Wald et al. 2014, "Embree: a kernel framework for efficient CPU ray tracing",
 //!   section 4.2).
 //!
-//! Robustness: slab distances use reciprocals of directions clamped away from zero (so that no
-//! 0·∞ arises), and a child's exit distance is enlarged by 2γ₃ relative (the conservative slab
-//! test of pbrt-v4, Pharr, Jakob & Humphreys 2023, section 6.8.2), so a box is never missed by
-//! rounding. The caller's origin shift (see `Accel::shifted_ray`) keeps every box that holds a
-//! hit in (0, tmax) at an exit distance well above zero.
+//! Robustness: slab distances are (plane − origin) · (1/d), with reciprocals of directions
+//! clamped away from zero (so that no 0·∞ arises), and a child's exit distance is enlarged by
+//! 2γ₃ relative (the conservative slab test of pbrt-v4, Pharr, Jakob & Humphreys 2023, section
+//! 6.8.2), so a box is never missed by rounding; the decoded boxes are rounded outward
+//! ([`WideNode::from_cwbvh`]). The caller's origin shift (see `Accel::shifted_ray`) keeps every
+//! box that holds a hit in (0, tmax) at an exit distance well above zero.
 
+use super::wide::{LEAF, WideNode};
 use glam::Vec3A;
-use obvhs::cwbvh::{CwBvh, node::CwBvhNode};
 use std::mem::MaybeUninit;
 
-/// A stack entry's code: a node index, or (with this bit) a leaf's first primitive slot
-/// shifted by 2 and its primitive count (1 to 3) in the low bits.
-const LEAF: u32 = 1 << 31;
 /// Entries on the traversal stack. Each level pushes at most 7, and lucent's trees are far
 /// shallower than 512 / 7 levels; a deeper one falls back to obvhs's traversal (`None`).
 const STACK: usize = 512;
@@ -37,9 +35,12 @@ const fn gamma3() -> f32 {
 
 /// A ray as the node test needs it.
 pub struct NodeRay {
-    origin: Vec3A,
-    inv_dir: Vec3A,
-    negative: [bool; 3],
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
+    /// Per axis, the row of [`WideNode::planes`] the ray meets first (the minima for a
+    /// positive direction) and the row it meets last.
+    near: [usize; 3],
+    far: [usize; 3],
 }
 
 impl NodeRay {
@@ -55,60 +56,45 @@ impl NodeRay {
             }
         };
         let d = Vec3A::new(clamp(dir.x), clamp(dir.y), clamp(dir.z));
+        let negative = [d.x < 0.0, d.y < 0.0, d.z < 0.0].map(usize::from);
         NodeRay {
-            origin,
-            inv_dir: d.recip(),
-            negative: [d.x < 0.0, d.y < 0.0, d.z < 0.0],
+            origin: origin.to_array(),
+            inv_dir: d.recip().to_array(),
+            near: [0, 1, 2].map(|a| 2 * a + negative[a]),
+            far: [0, 1, 2].map(|a| 2 * a + 1 - negative[a]),
         }
     }
 }
 
 /// Entry distances (clamped at 0) to the node's 8 child boxes and the mask of those the ray
-/// enters before `tmax` (empty child slots excluded).
+/// enters before `tmax` (empty child slots are never entered: see [`WideNode::planes`]).
 ///
 /// With AVX2 (lucent's default build, x86-64-v3) the 8 boxes are one vector each way, written
 /// with intrinsics: the portable loop below compiles to the same arithmetic, but LLVM builds its
-/// masks with scalar compares and shuffles, which took a tenth of a closest-hit query. Both
-/// versions round the same operations in the same order, so they give the same bits.
+/// masks with scalar compares and shuffles. Both versions round the same operations in the
+/// same order, so they give the same bits.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 #[inline(always)]
-fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
+fn child_entries(node: &WideNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
     use std::arch::x86_64::*;
     // SAFETY: this version is compiled only where AVX2 is enabled for the whole build (the
-    // cfg above), and every load and store below stays inside the array it names.
+    // cfg above); the loads read whole 8-float rows of the node and the store writes 8 floats
+    // into an 8-float array (both unaligned forms, so no alignment is assumed).
     unsafe {
-        let scale = node.compute_extent() * ray.inv_dir;
-        let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_dir;
-        // `_mm_loadl_epi64` reads 8 bytes (unaligned) from an 8-byte array.
-        let bytes = |b: &[u8; 8]| _mm_loadl_epi64(b.as_ptr().cast());
-        let slab = |b: &[u8; 8], s: f32, o: f32| {
-            let q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes(b)));
-            _mm256_add_ps(_mm256_mul_ps(q, _mm256_set1_ps(s)), _mm256_set1_ps(o))
+        let slab = |row: usize, axis: usize| {
+            let plane = _mm256_loadu_ps(node.planes[row].as_ptr());
+            let rel = _mm256_sub_ps(plane, _mm256_set1_ps(ray.origin[axis]));
+            _mm256_mul_ps(rel, _mm256_set1_ps(ray.inv_dir[axis]))
         };
-        let near_far = |negative: bool, min: &[u8; 8], max: &[u8; 8], s: f32, o: f32| {
-            let (near, far) = if negative { (max, min) } else { (min, max) };
-            (slab(near, s, o), slab(far, s, o))
-        };
-        let (nx, fx) = near_far(
-            ray.negative[0],
-            &node.child_min_x,
-            &node.child_max_x,
-            scale.x,
-            offset.x,
+        let (nx, ny, nz) = (
+            slab(ray.near[0], 0),
+            slab(ray.near[1], 1),
+            slab(ray.near[2], 2),
         );
-        let (ny, fy) = near_far(
-            ray.negative[1],
-            &node.child_min_y,
-            &node.child_max_y,
-            scale.y,
-            offset.y,
-        );
-        let (nz, fz) = near_far(
-            ray.negative[2],
-            &node.child_min_z,
-            &node.child_max_z,
-            scale.z,
-            offset.z,
+        let (fx, fy, fz) = (
+            slab(ray.far[0], 0),
+            slab(ray.far[1], 1),
+            slab(ray.far[2], 2),
         );
         // maxps(a, b) is a > b ? a : b and minps(a, b) is a < b ? a : b, as in the portable loop.
         let entry = _mm256_max_ps(
@@ -123,43 +109,30 @@ fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) 
             _mm256_set1_ps(EXIT_SCALE),
         );
         let entered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32;
-        let empty = _mm_movemask_epi8(_mm_cmpeq_epi8(bytes(&node.child_meta), _mm_setzero_si128()));
         let mut entries = [0.0f32; 8];
-        // `entries` holds 8 floats; the store is unaligned.
         _mm256_storeu_ps(entries.as_mut_ptr(), entry);
-        (entries, entered & !(empty as u32) & 0xff)
+        (entries, entered)
     }
 }
 
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
 #[inline(always)]
-fn child_entries(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
+fn child_entries(node: &WideNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
     child_entries_portable(node, ray, tmax)
 }
 
 /// The node test in plain Rust (the fallback without AVX2, and the AVX2 version's reference).
 #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
 #[inline(always)]
-fn child_entries_portable(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
-    // A child box is p + e·q for its quantized corners q; its slab distances are
-    // q·(e/d) + (p − o)/d.
-    let scale = node.compute_extent() * ray.inv_dir;
-    let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_dir;
-    let near_far = |negative: bool, min: &[u8; 8], max: &[u8; 8]| -> ([u8; 8], [u8; 8]) {
-        if negative { (*max, *min) } else { (*min, *max) }
+fn child_entries_portable(node: &WideNode, ray: &NodeRay, tmax: f32) -> ([f32; 8], u32) {
+    let slab = |row: usize, axis: usize, i: usize| {
+        (node.planes[row][i] - ray.origin[axis]) * ray.inv_dir[axis]
     };
-    let (nx, fx) = near_far(ray.negative[0], &node.child_min_x, &node.child_max_x);
-    let (ny, fy) = near_far(ray.negative[1], &node.child_min_y, &node.child_max_y);
-    let (nz, fz) = near_far(ray.negative[2], &node.child_min_z, &node.child_max_z);
     let mut entry = [0.0f32; 8];
     let mut exit = [0.0f32; 8];
     for i in 0..8 {
-        let tnx = nx[i] as f32 * scale.x + offset.x;
-        let tny = ny[i] as f32 * scale.y + offset.y;
-        let tnz = nz[i] as f32 * scale.z + offset.z;
-        let tfx = fx[i] as f32 * scale.x + offset.x;
-        let tfy = fy[i] as f32 * scale.y + offset.y;
-        let tfz = fz[i] as f32 * scale.z + offset.z;
+        let [tnx, tny, tnz] = [0, 1, 2].map(|a| slab(ray.near[a], a, i));
+        let [tfx, tfy, tfz] = [0, 1, 2].map(|a| slab(ray.far[a], a, i));
         // Comparisons rather than f32::max/min: no NaN arises, and these compile to plain
         // vector max/min.
         let max = |a: f32, b: f32| if a > b { a } else { b };
@@ -171,19 +144,7 @@ fn child_entries_portable(node: &CwBvhNode, ray: &NodeRay, tmax: f32) -> ([f32; 
     for i in 0..8 {
         mask |= ((entry[i] <= exit[i]) as u32) << i;
     }
-    let meta = u64::from_le_bytes(node.child_meta);
-    (entry, mask & occupied_slots(meta))
-}
-
-/// Bit i set where child slot i is in use (its meta byte is not zero).
-#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
-#[inline(always)]
-fn occupied_slots(meta: u64) -> u32 {
-    let mut mask = 0u32;
-    for i in 0..8 {
-        mask |= (((meta >> (8 * i)) & 0xff != 0) as u32) << i;
-    }
-    mask
+    (entry, mask)
 }
 
 /// The traversal stack: (code, entry distance) pairs in a fixed array that is not cleared
@@ -225,36 +186,54 @@ impl Stack {
     }
 }
 
+/// Asks for the memory of the child that stack code `code` names: a node, or a leaf's
+/// triangles, which start at `leaf_address(first slot)`. Without a branch on which (which
+/// children are leaves follows no pattern a branch predictor learns): the four lines from
+/// there hold a node (256 bytes, aligned) or a leaf of up to 3 triangles (144 bytes from a
+/// 16-byte boundary); a smaller leaf's extra lines are its neighbours, often visited next.
 #[inline(always)]
-fn child_code(node: &CwBvhNode, child: usize) -> u32 {
-    if node.is_leaf(child) {
-        let (first, count) = node.child_primitives(child);
-        LEAF | (first << 2) | count
-    } else {
-        node.child_node_index(child)
+fn prefetch_child(nodes: &[WideNode], code: u32, leaf_address: &impl Fn(u32) -> *const u8) {
+    let node = nodes.as_ptr().wrapping_add(code as usize).cast::<u8>();
+    let leaf = leaf_address((code & !LEAF) >> 2);
+    let p = if code & LEAF == 0 { node } else { leaf };
+    for line in 0..4 {
+        prefetch_line(p.wrapping_add(64 * line));
     }
 }
 
-/// Asks for the cache lines of `value` ahead of its use (its first, middle and last bytes: a
-/// node, 80 bytes, or a leaf, at most 3 triangles of 48, spans at most 3 lines; a no-op off
-/// x86-64). Stacked children are prefetched as they are found, so their loads overlap the
-/// work before they are visited.
+/// Asks for the four cache lines of a node.
+#[inline(always)]
+fn prefetch_node(node: &WideNode) {
+    let p = (node as *const WideNode).cast::<u8>();
+    for line in 0..4 {
+        prefetch_line(p.wrapping_add(64 * line));
+    }
+}
+
+/// Asks for the cache lines of `value` ahead of its use (its first, middle and last bytes:
+/// at most 3 lines).
 #[inline(always)]
 pub fn prefetch<T: ?Sized>(value: &T) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let size = std::mem::size_of_val(value);
-        let p = (value as *const T).cast::<i8>();
-        // SAFETY: prefetching never faults, and the addresses lie within `value`.
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>(p);
-            if size > 64 {
-                _mm_prefetch::<_MM_HINT_T0>(p.add(size / 2));
-                _mm_prefetch::<_MM_HINT_T0>(p.add(size - 1));
-            }
-        }
+    let p = (value as *const T).cast::<u8>();
+    let size = std::mem::size_of_val(value);
+    prefetch_line(p);
+    if size > 64 {
+        prefetch_line(p.wrapping_add(size / 2));
+        prefetch_line(p.wrapping_add(size - 1));
     }
+}
+
+/// Asks for the cache line that holds address `p` (a no-op off x86-64). `p` need not point
+/// into an allocation: a prefetch is a hint that never faults.
+#[inline(always)]
+fn prefetch_line(p: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// Shadow-ray traversal: stops at the first primitive that `blocks`. Children are visited in
@@ -263,14 +242,14 @@ pub fn prefetch<T: ?Sized>(value: &T) {
 /// the tree was too deep for the fixed stack.
 #[inline(always)]
 pub fn occluded(
-    bvh: &CwBvh,
+    nodes: &[WideNode],
     ray: &NodeRay,
     tmax: f32,
     mut blocks: impl FnMut(u32) -> bool,
 ) -> Option<bool> {
     let mut blocked = false;
     // `unordered` is false only when the stack overflowed, not when `blocks` stopped it.
-    unordered(bvh, ray, tmax, |slot| {
+    unordered(nodes, ray, tmax, |slot| {
         blocked = blocks(slot);
         blocked
     })
@@ -306,11 +285,11 @@ impl Counter for super::TraversalCounts {
 /// too deep for the fixed stack (the caller then uses obvhs's traversal).
 #[inline(always)]
 pub fn closest(
-    bvh: &CwBvh,
+    nodes: &[WideNode],
     ray: &NodeRay,
     tmax: f32,
     test: &mut impl LeafTest,
-    prefetch_leaf: impl Fn(u32, u32),
+    leaf_address: impl Fn(u32) -> *const u8,
     counter: &mut impl Counter,
 ) -> Option<Option<(u32, f32)>> {
     let mut best_t = tmax;
@@ -319,9 +298,16 @@ pub fn closest(
     let mut current = 0u32; // the root
     loop {
         if current & LEAF == 0 {
-            let node = &bvh.nodes[current as usize];
+            let node = &nodes[current as usize];
             counter.node();
             let (entry, mut mask) = child_entries(node, ray, best_t);
+            // Most nodes have one child hit or none (on the surface scene's rays, 44% and
+            // 19%): those skip the sort and the stack.
+            if mask != 0 && mask & (mask - 1) == 0 {
+                current = node.children[mask.trailing_zeros() as usize];
+                prefetch_child(nodes, current, &leaf_address);
+                continue;
+            }
             // The hit children, nearest last (so the nearest is visited next and the rest are
             // pushed farthest first).
             let mut order = [(0u32, 0.0f32); 8];
@@ -335,12 +321,8 @@ pub fn closest(
                     order[k] = order[k - 1];
                     k -= 1;
                 }
-                let code = child_code(node, child);
-                if code & LEAF == 0 {
-                    prefetch(&bvh.nodes[code as usize]);
-                } else {
-                    prefetch_leaf((code & !LEAF) >> 2, code & 3);
-                }
+                let code = node.children[child];
+                prefetch_child(nodes, code, &leaf_address);
                 order[k] = (code, t);
                 n += 1;
             }
@@ -377,8 +359,8 @@ pub fn closest(
 /// Every primitive slot whose child box the ray enters before `tmax`, visited in no particular
 /// order (for all-hits queries).  Returns false if the tree was too deep for the fixed stack.
 #[inline(always)]
-pub fn every(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32)) -> bool {
-    unordered(bvh, ray, tmax, |slot| {
+pub fn every(nodes: &[WideNode], ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32)) -> bool {
+    unordered(nodes, ray, tmax, |slot| {
         visit(slot);
         false
     })
@@ -388,34 +370,36 @@ pub fn every(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32)) 
 /// until `visit` returns true. Returns false if the tree was too deep for the fixed stack
 /// (and traversal stopped there), true otherwise.
 #[inline(always)]
-fn unordered(bvh: &CwBvh, ray: &NodeRay, tmax: f32, mut visit: impl FnMut(u32) -> bool) -> bool {
+fn unordered(
+    nodes: &[WideNode],
+    ray: &NodeRay,
+    tmax: f32,
+    mut visit: impl FnMut(u32) -> bool,
+) -> bool {
     let mut stack = Stack::new();
     stack.push_all(&[(0, 0.0)]); // the root
     while let Some((index, _)) = stack.pop() {
-        let node = &bvh.nodes[index as usize];
+        let node = &nodes[index as usize];
         let (_, mask) = child_entries(node, ray, tmax);
         // Stack the inner nodes first and ask for their memory (they are visited later), then
         // test the leaves.
-        let mut leaves = 0u32;
-        let mut rest = mask;
-        while rest != 0 {
-            let child = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            if node.is_leaf(child) {
-                leaves |= 1 << child;
-            } else {
-                let index = node.child_node_index(child);
-                prefetch(&bvh.nodes[index as usize]);
-                if !stack.push_all(&[(index, 0.0)]) {
-                    return false;
-                }
+        let leaves = mask & node.leaf_mask();
+        let mut inner = mask & !leaves;
+        while inner != 0 {
+            let code = node.children[inner.trailing_zeros() as usize];
+            inner &= inner - 1;
+            prefetch_node(&nodes[code as usize]);
+            if !stack.push_all(&[(code, 0.0)]) {
+                return false;
             }
         }
+        let mut leaves = leaves;
         while leaves != 0 {
             let child = leaves.trailing_zeros() as usize;
             leaves &= leaves - 1;
-            let (first, count) = node.child_primitives(child);
-            for slot in first..first + count {
+            let code = node.children[child];
+            let first = (code & !LEAF) >> 2;
+            for slot in first..first + (code & 3) {
                 if visit(slot) {
                     return true;
                 }
@@ -430,8 +414,8 @@ mod tests {
     use super::*;
     use glam::Vec3;
 
-    /// The 8-lane node test against the slab test on each child's decoded world box, done in
-    /// f64: every box the exact test enters must be entered, and the entry distances agree.
+    /// The 8-lane node test against the slab test on each child's box as obvhs decodes it,
+    /// done in f64: every box the exact test enters must be entered, and the entry distances agree.
     /// The AVX2 version is checked against the portable one on the same rays.
     #[test]
     fn node_test_enters_every_box_the_exact_slab_test_enters() {
@@ -452,10 +436,10 @@ mod tests {
                 d = Vec3::new(0.0, if d.y < 0.0 { -1.0 } else { 1.0 }, 0.0);
             }
             let ray = NodeRay::new(o.into(), d.into());
-            for node in &bvh.nodes {
-                let (entry, mask) = child_entries(node, &ray, 10.0);
+            for (node, wide) in bvh.nodes.iter().zip(&accel.wide) {
+                let (entry, mask) = child_entries(wide, &ray, 10.0);
                 // The AVX2 version (where built) gives the portable version's bits.
-                let (portable_entry, portable_mask) = child_entries_portable(node, &ray, 10.0);
+                let (portable_entry, portable_mask) = child_entries_portable(wide, &ray, 10.0);
                 assert_eq!(mask, portable_mask);
                 for (child, (fast, portable)) in entry.iter().zip(&portable_entry).enumerate() {
                     if mask & (1 << child) != 0 {
