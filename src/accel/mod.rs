@@ -169,7 +169,7 @@ impl Accel {
             [t.v0, t.v1, t.v2]
         }));
         Accel {
-            wide: wide::decode(&bvh),
+            wide: wide::decode(&bvh, &triangles),
             bvh: Some(bvh),
             triangles,
             scene_index,

@@ -13,8 +13,8 @@
 //! Robustness: slab distances are (plane − origin) · (1/d), with reciprocals of directions
 //! clamped away from zero (so that no 0·∞ arises), and a child's exit distance is enlarged by
 //! 2γ₃ relative (the conservative slab test of pbrt-v4, Pharr, Jakob & Humphreys 2023, section
-//! 6.8.2), so a box is never missed by rounding; the decoded boxes are rounded outward
-//! ([`WideNode::from_cwbvh`]). The caller's origin shift (see `Accel::shifted_ray`) keeps every
+//! 6.8.2), so a box is never missed by rounding; the boxes are their triangles' exact bounds
+//! (see `wide`). The caller's origin shift (see `Accel::shifted_ray`) keeps every
 //! box that holds a hit in (0, tmax) at an exit distance well above zero.
 
 use super::wide::{LEAF, WideNode};
@@ -414,9 +414,9 @@ mod tests {
     use super::*;
     use glam::Vec3;
 
-    /// The 8-lane node test against the slab test on each child's box as obvhs decodes it,
-    /// done in f64: every box the exact test enters must be entered, and the entry distances agree.
-    /// The AVX2 version is checked against the portable one on the same rays.
+    /// The 8-lane node test against the slab test on each child's box, done in f64: every
+    /// box the exact test enters must be entered, and the entry distances agree. The AVX2
+    /// version is checked against the portable one on the same rays.
     #[test]
     fn node_test_enters_every_box_the_exact_slab_test_enters() {
         let mesh = crate::geometry::mesh::Mesh::icosphere(3);
@@ -451,11 +451,12 @@ mod tests {
                         assert_eq!(mask & (1 << child), 0);
                         continue;
                     }
-                    let b = node.child_aabb(child);
+                    let lo_hi =
+                        |a: usize| (wide.planes[2 * a][child], wide.planes[2 * a + 1][child]);
                     let (mut t0, mut t1) = (0.0f64, 10.0f64);
                     for a in 0..3 {
                         let (o, d) = (o[a] as f64, d[a] as f64);
-                        let (lo, hi) = (b.min[a] as f64, b.max[a] as f64);
+                        let (lo, hi) = (lo_hi(a).0 as f64, lo_hi(a).1 as f64);
                         if d == 0.0 {
                             if o < lo || o > hi {
                                 t1 = -1.0;
@@ -469,10 +470,11 @@ mod tests {
                     if t0 <= t1 {
                         assert!(
                             mask & (1 << child) != 0,
-                            "box {b:?} missed by {o} + t {d} in [{t0}, {t1}]"
+                            "box {:?} missed by {o} + t {d} in [{t0}, {t1}]",
+                            [0, 1, 2].map(lo_hi)
                         );
-                        // The f32 slab distances are q·(e/d) + (p − o)/d: a few roundings
-                        // of the binding terms, at most about 10 here, so well under 1e-5.
+                        // The f32 slab distances are (plane − o)·(1/d): three roundings of
+                        // the binding terms, at most about 10 here, so well under 1e-5.
                         assert!(
                             (entry[child] as f64 - t0).abs() <= 1e-5 * (1.0 + t0),
                             "entry {} against {t0}",

@@ -4,10 +4,12 @@
 //! traversal on GPUs through compressed wide BVHs", section 3.1), which keeps a node in 80
 //! bytes but makes every visit widen, convert and scale 48 bytes before the slab test; its
 //! children's indices and leaf ranges are decoded from per-child meta bytes on every visit too.
-//! A [`WideNode`] holds the same tree, node for node, with the boxes as f32 planes and each
-//! child's traversal code ready: the layout of Embree's 8-wide nodes (Wald et al. 2014,
-//! "Embree: a kernel framework for efficient CPU ray tracing", section 4.1). Four cache lines a
-//! node instead of two: for the surface scenes' trees the shorter node test is worth more.
+//! A [`WideNode`] holds the same tree, node for node, with each child's box as f32 planes and
+//! its traversal code ready: the layout of Embree's 8-wide nodes (Wald et al. 2014, "Embree: a
+//! kernel framework for efficient CPU ray tracing", section 4.1). The boxes are not obvhs's
+//! grid boxes but the exact bounds of the triangles under each child ([`tighten`]), which the
+//! grid rounds outward by up to 1/255 of a node's extent. Four cache lines a node instead of
+//! two: for the surface scenes' trees the shorter node test is worth more.
 
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::node::CwBvhNode;
@@ -31,35 +33,22 @@ pub struct WideNode {
 }
 
 impl WideNode {
-    /// The node's child boxes as f32 planes, each rounded outward from the grid's exact value
-    /// (p + e·q, a CwBvh node's box for child byte q), so that no decoded box is smaller
-    /// than the box obvhs's own traversal tests.
-    pub fn from_cwbvh(node: &CwBvhNode) -> WideNode {
-        let e = node.compute_extent();
-        let p = glam::Vec3A::from(node.p);
-        let bytes = [
-            (&node.child_min_x, &node.child_max_x),
-            (&node.child_min_y, &node.child_max_y),
-            (&node.child_min_z, &node.child_max_z),
-        ];
-        let mut planes = [[f32::INFINITY; 8], [f32::NEG_INFINITY; 8]].repeat(3);
+    /// The node's children's codes, its empty slots marked empty; the boxes are filled in by
+    /// [`tighten`].
+    fn from_cwbvh(node: &CwBvhNode) -> WideNode {
+        let mut planes = [[0.0; 8]; 6];
         let mut children = [0u32; 8];
         for child in 0..8 {
             if node.is_child_empty(child) {
-                continue;
+                for axis in 0..3 {
+                    planes[2 * axis][child] = f32::INFINITY;
+                    planes[2 * axis + 1][child] = f32::NEG_INFINITY;
+                }
+            } else {
+                children[child] = child_code(node, child);
             }
-            for (axis, (min, max)) in bytes.iter().enumerate() {
-                // Exact in f64 up to far below an f32 ulp (e is a power of two and q < 256).
-                let grid = |q: u8| p[axis] as f64 + e[axis] as f64 * q as f64;
-                planes[2 * axis][child] = round_down(grid(min[child]));
-                planes[2 * axis + 1][child] = round_up(grid(max[child]));
-            }
-            children[child] = child_code(node, child);
         }
-        WideNode {
-            planes: planes.try_into().expect("6 rows"),
-            children,
-        }
+        WideNode { planes, children }
     }
 }
 
@@ -88,18 +77,6 @@ impl WideNode {
     }
 }
 
-/// The largest f32 not above `x`.
-fn round_down(x: f64) -> f32 {
-    let r = x as f32;
-    if r as f64 > x { r.next_down() } else { r }
-}
-
-/// The smallest f32 not below `x`.
-fn round_up(x: f64) -> f32 {
-    let r = x as f32;
-    if (r as f64) < x { r.next_up() } else { r }
-}
-
 /// A child's traversal code, from obvhs's encoding (obvhs 0.4, `cwbvh/node.rs`): an inner
 /// child's node comes after the node's inner children in lower slots, from `child_base_idx`;
 /// a leaf's meta byte holds its first primitive's offset from `primitive_base_idx` in its low
@@ -113,26 +90,92 @@ fn child_code(node: &CwBvhNode, child: usize) -> u32 {
     }
 }
 
-/// Every CwBvh node decoded, in the same order (so node indices carry over), on huge pages
-/// like the rest of the tree.
-pub fn decode(bvh: &CwBvh) -> Vec<WideNode> {
-    crate::system::collect_on_huge_pages(bvh.nodes.iter().map(WideNode::from_cwbvh))
+/// Every CwBvh node decoded, in the same order (so node indices carry over), with each
+/// child's exact box, on huge pages like the rest of the tree. `triangles` are the tree's
+/// triangles in primitive slot order.
+pub fn decode(bvh: &CwBvh, triangles: &[[glam::Vec3A; 3]]) -> Vec<WideNode> {
+    let mut nodes: Vec<WideNode> = bvh.nodes.iter().map(WideNode::from_cwbvh).collect();
+    if !nodes.is_empty() {
+        tighten(&mut nodes, 0, triangles);
+    }
+    crate::system::collect_on_huge_pages(nodes.into_iter())
+}
+
+/// Sets node `index`'s child boxes, and those below it, to the exact bounds of the triangles
+/// under each child (minima and maxima of vertex coordinates, so no rounding): obvhs's grid
+/// rounds every box outward by up to a step, 1/255 of the node's extent, and a ray that only
+/// enters a box's rounding costs a node or triangle test for nothing. Returns the node's own
+/// bounds. Recursion is as deep as the tree (a few tens of levels).
+fn tighten(
+    nodes: &mut [WideNode],
+    index: usize,
+    triangles: &[[glam::Vec3A; 3]],
+) -> (glam::Vec3A, glam::Vec3A) {
+    use glam::Vec3A;
+    let mut bounds = (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY));
+    for child in 0..8 {
+        if nodes[index].planes[0][child] > nodes[index].planes[1][child] {
+            continue; // an empty slot
+        }
+        let code = nodes[index].children[child];
+        let (lo, hi) = if code & LEAF != 0 {
+            let first = ((code & !LEAF) >> 2) as usize;
+            triangles[first..first + (code & 3) as usize]
+                .iter()
+                .flatten()
+                .fold(
+                    (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+                    |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+                )
+        } else {
+            tighten(nodes, code as usize, triangles)
+        };
+        for axis in 0..3 {
+            nodes[index].planes[2 * axis][child] = lo[axis];
+            nodes[index].planes[2 * axis + 1][child] = hi[axis];
+        }
+        bounds = (bounds.0.min(lo), bounds.1.max(hi));
+    }
+    bounds
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Each decoded box contains the box obvhs decodes (its `child_aabb`, the box its own
-    /// traversal tests) and exceeds it by at most an f32 rounding; each code names the node
-    /// or primitives obvhs's accessors name; empty slots are empty.
+    /// The triangle slots under child `child` of CwBvh node `node`, by obvhs's accessors.
+    fn slots_under(bvh: &CwBvh, node: usize, child: usize, out: &mut Vec<u32>) {
+        let n = &bvh.nodes[node];
+        if n.is_leaf(child) {
+            let (first, count) = n.child_primitives(child);
+            out.extend(first..first + count);
+        } else {
+            let inner = n.child_node_index(child) as usize;
+            for c in 0..8 {
+                if !bvh.nodes[inner].is_child_empty(c) {
+                    slots_under(bvh, inner, c, out);
+                }
+            }
+        }
+    }
+
+    /// Each child's box is the exact bounds of the triangles obvhs's tree puts under it
+    /// (found by obvhs's own accessors) and lies inside the box obvhs's grid gives it (its
+    /// `child_aabb`); each code names the node or primitives obvhs's accessors name; empty
+    /// slots are empty.
     #[test]
-    fn decoded_nodes_hold_obvhs_boxes_and_children() {
+    fn decoded_nodes_hold_exact_boxes_and_obvhs_children() {
         let mesh = crate::geometry::mesh::Mesh::icosphere(3);
         let accel = super::super::Accel::build(&mesh.positions, &mesh.indices);
         let bvh = accel.bvh.as_ref().unwrap();
         let mut leaves = 0;
-        for (node, wide) in bvh.nodes.iter().zip(&decode(bvh)) {
+        let mut tighter = 0;
+        for (index, (node, wide)) in bvh
+            .nodes
+            .iter()
+            .zip(&decode(bvh, &accel.triangles))
+            .enumerate()
+        {
             for child in 0..8 {
                 if node.is_child_empty(child) {
                     for axis in 0..3 {
@@ -141,15 +184,23 @@ mod tests {
                     }
                     continue;
                 }
+                let mut slots = Vec::new();
+                slots_under(bvh, index, child, &mut slots);
                 let b = node.child_aabb(child);
                 for axis in 0..3 {
-                    let (lo, hi) = (
-                        wide.planes[2 * axis][child],
-                        wide.planes[2 * axis + 1][child],
-                    );
-                    let tol = 4.0 * f32::EPSILON * b.min[axis].abs().max(b.max[axis].abs());
-                    assert!(lo <= b.min[axis] && b.min[axis] - lo <= tol, "{lo} {b:?}");
-                    assert!(hi >= b.max[axis] && hi - b.max[axis] <= tol, "{hi} {b:?}");
+                    let coords = || {
+                        slots
+                            .iter()
+                            .flat_map(|&s| accel.triangles[s as usize].map(|v| v[axis]))
+                    };
+                    let lo = coords().fold(f32::INFINITY, f32::min);
+                    let hi = coords().fold(f32::NEG_INFINITY, f32::max);
+                    assert_eq!(wide.planes[2 * axis][child], lo);
+                    assert_eq!(wide.planes[2 * axis + 1][child], hi);
+                    // obvhs's decoded box rounds once (p + e·q in f32).
+                    let tol = 2.0 * f32::EPSILON * b.min[axis].abs().max(b.max[axis].abs());
+                    assert!(b.min[axis] - tol <= lo && hi <= b.max[axis] + tol, "{b:?}");
+                    tighter += (b.min[axis] < lo || hi < b.max[axis]) as usize;
                 }
                 let code = wide.children[child];
                 if node.is_leaf(child) {
@@ -165,5 +216,7 @@ mod tests {
             }
         }
         assert!(leaves * 3 >= mesh.indices.len());
+        // The grid's rounding is real: most boxes shrink.
+        assert!(tighter > leaves, "{tighter} of {leaves} leaves");
     }
 }
