@@ -5,6 +5,7 @@
 //! pay a traversal from the root when the next wall is known to be far).
 
 use super::Accel;
+use super::wide::{LEAF, WideNode};
 use glam::{Vec3, Vec3A};
 
 /// Squared distance from `p` to the closest point of the triangle, by the Voronoi-region
@@ -52,24 +53,21 @@ fn triangle_distance2(p: Vec3A, [a, b, c]: &[Vec3A; 3]) -> f32 {
     (ap - ab * v - ac * w).length_squared() // the face
 }
 
-/// Squared distances from `q` to the node's 8 quantized child boxes (conservative: the boxes
-/// are rounded outwards), decoded axis by axis so that the 8 lanes vectorize.
+/// Squared distances from `q` to the node's 8 child boxes (the exact bounds of their
+/// triangles; an empty slot's box is empty, at infinite distance), axis by axis so that the
+/// 8 lanes vectorize.
 #[inline(always)]
-fn child_box_distances2(node: &obvhs::cwbvh::node::CwBvhNode, q: Vec3A) -> [f32; 8] {
-    let e = node.compute_extent();
-    let axis = |lo: &[u8; 8], hi: &[u8; 8], p: f32, e: f32, x: f32| {
+fn child_box_distances2(node: &WideNode, q: Vec3A) -> [f32; 8] {
+    let axis = |a: usize| {
+        let (lo, hi, x) = (&node.planes[2 * a], &node.planes[2 * a + 1], q[a]);
         let mut d = [0.0f32; 8];
         for i in 0..8 {
-            let min = lo[i] as f32 * e + p;
-            let max = hi[i] as f32 * e + p;
-            let g = (min - x).max(x - max).max(0.0);
+            let g = (lo[i] - x).max(x - hi[i]).max(0.0);
             d[i] = g * g;
         }
         d
     };
-    let dx = axis(&node.child_min_x, &node.child_max_x, node.p.x, e.x, q.x);
-    let dy = axis(&node.child_min_y, &node.child_max_y, node.p.y, e.y, q.y);
-    let dz = axis(&node.child_min_z, &node.child_max_z, node.p.z, e.z, q.z);
+    let (dx, dy, dz) = (axis(0), axis(1), axis(2));
     let mut d = [0.0f32; 8];
     for i in 0..8 {
         d[i] = dx[i] + dy[i] + dz[i];
@@ -104,9 +102,9 @@ impl Accel {
         min_useful: f32,
         max_useful: f32,
     ) -> Result<f32, NearTriangle> {
-        let Some(bvh) = self.bvh.as_ref() else {
+        if self.wide.is_empty() {
             return Ok(max_useful);
-        };
+        }
         let q = Vec3A::from(p);
         let min2 = min_useful * min_useful;
         let mut best2 = max_useful * max_useful;
@@ -117,23 +115,23 @@ impl Accel {
             if d2 >= best2 {
                 continue;
             }
-            let node = &bvh.nodes[index as usize];
+            let node = &self.wide[index as usize];
             let mut inner = [(0u32, 0.0f32); 8];
             let mut n = 0;
             let child_d2 = child_box_distances2(node, q);
-            for (child, &cd2) in child_d2.iter().enumerate() {
-                if cd2 >= best2 || node.is_child_empty(child) {
+            for (&cd2, &code) in child_d2.iter().zip(&node.children) {
+                if cd2 >= best2 {
                     continue;
                 }
-                if node.is_leaf(child) {
+                if code & LEAF != 0 {
                     // No triangle of this leaf is nearer than its box, and none can make the
                     // query fail: the box's distance is a valid, cheaper bound.
                     if cd2 >= min2 {
                         best2 = cd2;
                         continue;
                     }
-                    let (first, count) = node.child_primitives(child);
-                    for slot in first..first + count {
+                    let first = (code & !LEAF) >> 2;
+                    for slot in first..first + (code & 3) {
                         let t2 = triangle_distance2(q, &self.triangles[slot as usize]);
                         if t2 < best2 {
                             best2 = t2;
@@ -143,9 +141,8 @@ impl Accel {
                         }
                     }
                 } else {
-                    let index = node.child_node_index(child);
-                    super::traverse::prefetch(&bvh.nodes[index as usize]);
-                    inner[n] = (index, cd2);
+                    super::traverse::prefetch_node(&self.wide[code as usize]);
+                    inner[n] = (code, cd2);
                     n += 1;
                 }
             }
@@ -239,14 +236,14 @@ mod tests {
         // Leaves beyond `min_useful` count at their boxes' distance, which no triangle in the
         // box exceeds by more than the box's diagonal: the clearance lies within the largest
         // leaf diagonal below the exact distance.
-        let bvh = accel.bvh.as_ref().unwrap();
-        let diagonal = bvh
-            .nodes
+        let diagonal = accel
+            .wide
             .iter()
             .flat_map(|n| {
-                (0..8)
-                    .filter(|&c| !n.is_child_empty(c) && n.is_leaf(c))
-                    .map(|c| n.child_aabb(c).diagonal().length())
+                (0..8).filter(|&c| n.children[c] & LEAF != 0).map(|c| {
+                    let extent = |a: usize| n.planes[2 * a + 1][c] - n.planes[2 * a][c];
+                    Vec3::new(extent(0), extent(1), extent(2)).length()
+                })
             })
             .fold(0.0f32, f32::max);
         assert!(diagonal > 0.0 && diagonal < 0.5, "leaf diagonal {diagonal}");

@@ -203,7 +203,7 @@ fn prefetch_child(nodes: &[WideNode], code: u32, leaf_address: &impl Fn(u32) -> 
 
 /// Asks for the four cache lines of a node.
 #[inline(always)]
-fn prefetch_node(node: &WideNode) {
+pub(super) fn prefetch_node(node: &WideNode) {
     let p = (node as *const WideNode).cast::<u8>();
     for line in 0..4 {
         prefetch_line(p.wrapping_add(64 * line));
