@@ -6,7 +6,7 @@
 
 mod build;
 mod clearance;
-pub mod traverse;
+mod traverse;
 mod watertight;
 mod wide;
 

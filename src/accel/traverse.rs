@@ -195,31 +195,20 @@ impl Stack {
 fn prefetch_child(nodes: &[WideNode], code: u32, leaf_address: &impl Fn(u32) -> *const u8) {
     let node = nodes.as_ptr().wrapping_add(code as usize).cast::<u8>();
     let leaf = leaf_address((code & !LEAF) >> 2);
-    let p = if code & LEAF == 0 { node } else { leaf };
-    for line in 0..4 {
-        prefetch_line(p.wrapping_add(64 * line));
-    }
+    prefetch_lines(if code & LEAF == 0 { node } else { leaf }, 4);
 }
 
 /// Asks for the four cache lines of a node.
 #[inline(always)]
 pub(super) fn prefetch_node(node: &WideNode) {
-    let p = (node as *const WideNode).cast::<u8>();
-    for line in 0..4 {
-        prefetch_line(p.wrapping_add(64 * line));
-    }
+    prefetch_lines((node as *const WideNode).cast(), 4);
 }
 
-/// Asks for the cache lines of `value` ahead of its use (its first, middle and last bytes:
-/// at most 3 lines).
+/// Asks for `lines` consecutive cache lines from address `p`.
 #[inline(always)]
-pub fn prefetch<T: ?Sized>(value: &T) {
-    let p = (value as *const T).cast::<u8>();
-    let size = std::mem::size_of_val(value);
-    prefetch_line(p);
-    if size > 64 {
-        prefetch_line(p.wrapping_add(size / 2));
-        prefetch_line(p.wrapping_add(size - 1));
+fn prefetch_lines(p: *const u8, lines: usize) {
+    for line in 0..lines {
+        prefetch_line(p.wrapping_add(64 * line));
     }
 }
 

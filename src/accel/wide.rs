@@ -50,9 +50,7 @@ impl WideNode {
         }
         WideNode { planes, children }
     }
-}
 
-impl WideNode {
     /// Bit i set where child i is a leaf (an empty slot, code 0, counts as a node, but no
     /// ray enters it).
     #[inline(always)]
