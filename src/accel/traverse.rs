@@ -48,14 +48,9 @@ impl NodeRay {
         // Embree's clamp of the direction before its reciprocal: the slab distances stay
         // finite, so a box plane through the origin gives 0, never 0·∞ = NaN.
         const MIN_DIR: f32 = 1e-18;
-        let clamp = |d: f32| {
-            if d.abs() < MIN_DIR {
-                MIN_DIR.copysign(d)
-            } else {
-                d
-            }
-        };
-        let d = Vec3A::new(clamp(dir.x), clamp(dir.y), clamp(dir.z));
+        let small = dir.abs().cmplt(Vec3A::splat(MIN_DIR));
+        let d = Vec3A::select(small, Vec3A::splat(MIN_DIR).copysign(dir), dir);
+        // No component is zero now, so a sign bit is a negative direction.
         let negative = [d.x < 0.0, d.y < 0.0, d.z < 0.0].map(usize::from);
         NodeRay {
             origin: origin.to_array(),
@@ -178,10 +173,26 @@ impl Stack {
         true
     }
 
+    /// The 8 slots above the top, to be written in place and then kept by [`Stack::commit`]
+    /// (None if they do not fit).
+    #[inline(always)]
+    fn reserve(&mut self) -> Option<&mut [MaybeUninit<(u32, f32)>; 8]> {
+        self.entries
+            .get_mut(self.len..self.len + 8)?
+            .try_into()
+            .ok()
+    }
+
+    /// Keeps the first `n` entries written through [`Stack::reserve`].
+    #[inline(always)]
+    fn commit(&mut self, n: usize) {
+        self.len += n;
+    }
+
     #[inline(always)]
     pub(super) fn pop(&mut self) -> Option<(u32, f32)> {
         self.len = self.len.checked_sub(1)?;
-        // SAFETY: every entry below `len` was written by `push_all`.
+        // SAFETY: every entry below `len` was written by `push_all` or through `reserve`.
         Some(unsafe { self.entries[self.len].assume_init() })
     }
 }
@@ -297,29 +308,31 @@ pub fn closest(
                 prefetch_child(nodes, current, &leaf_address);
                 continue;
             }
-            // The hit children, nearest last (so the nearest is visited next and the rest are
-            // pushed farthest first).
-            let mut order = [(0u32, 0.0f32); 8];
-            let mut n = 0;
-            while mask != 0 {
-                let child = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let t = entry[child];
-                let mut k = n;
-                while k > 0 && order[k - 1].1 < t {
-                    order[k] = order[k - 1];
-                    k -= 1;
-                }
-                let code = node.children[child];
-                prefetch_child(nodes, code, &leaf_address);
-                order[k] = (code, t);
-                n += 1;
-            }
-            if n > 0 {
-                if !stack.push_all(&order[..n - 1]) {
+            if mask != 0 {
+                // Two or more children: sorted straight onto the stack, nearest on top, which
+                // is then visited (the rest wait farthest first).
+                let Some(entries) = stack.reserve() else {
                     return None;
+                };
+                let mut n = 0;
+                while mask != 0 {
+                    let child = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let t = entry[child];
+                    let code = node.children[child];
+                    prefetch_child(nodes, code, &leaf_address);
+                    // SAFETY (the reads): slots below `n` were written in this loop.
+                    let mut k = n;
+                    while k > 0 && unsafe { entries[k - 1].assume_init().1 } < t {
+                        entries[k] = entries[k - 1];
+                        k -= 1;
+                    }
+                    entries[k].write((code, t));
+                    n += 1;
                 }
-                current = order[n - 1].0;
+                // SAFETY: n >= 2 slots were written.
+                current = unsafe { entries[n - 1].assume_init().0 };
+                stack.commit(n - 1);
                 continue;
             }
         } else {
