@@ -311,9 +311,7 @@ pub fn closest(
             if mask != 0 {
                 // Two or more children: sorted straight onto the stack, nearest on top, which
                 // is then visited (the rest wait farthest first).
-                let Some(entries) = stack.reserve() else {
-                    return None;
-                };
+                let entries = stack.reserve()?;
                 let mut n = 0;
                 while mask != 0 {
                     let child = mask.trailing_zeros() as usize;
