@@ -9,22 +9,6 @@ use glam::{Vec3, Vec3A};
 /// 2 in each) and the edge functions e0, e1, e2.
 type Sheared = ([f32; 3], [f32; 3], [f32; 3], [f32; 3]);
 
-/// `vpermilps` controls that move axes (kx, ky, kz) = (kz + 1, kz + 2, kz) mod 3 to lanes
-/// (0, 1, 2), for kz = 0, 1, 2; lane 3 stays.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-#[repr(C, align(16))]
-struct Permutation(std::arch::x86_64::__m128i);
-
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-// SAFETY: [i32; 4] and __m128i have the same size, and every bit pattern is valid for both.
-const PERMUTATIONS: [Permutation; 3] = unsafe {
-    std::mem::transmute::<[[i32; 4]; 3], [Permutation; 3]>([
-        [1, 2, 0, 3],
-        [2, 0, 1, 3],
-        [0, 1, 2, 3],
-    ])
-};
-
 /// Per-ray set-up of the watertight test: the axis permutation and the shear (Woop et al.
 /// 2013, section 3).
 pub(super) struct WatertightRay {
@@ -41,48 +25,7 @@ pub(super) struct WatertightRay {
 }
 
 impl WatertightRay {
-    /// With AVX: the axis, the permutation and the shear from a few vector operations and
-    /// two table loads, where the scalar version below indexes the direction through memory
-    /// (about 50 instructions of every search's set-up). It gives the same bits: the same
-    /// divisions, each correctly rounded, and −a/b = −(a/b).
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    #[inline(always)]
     pub(super) fn new(origin: Vec3, dir: Vec3) -> Self {
-        use std::arch::x86_64::*;
-        // The largest axis from the key (|x| > |y|) + 2 (|x| > |z|) + 4 (|y| > |z|), with the
-        // scalar version's ties: x only if strictly largest, then y if above z.
-        const AXIS: [u8; 8] = [2, 2, 2, 0, 1, 1, 1, 0];
-        // SAFETY: AVX is enabled for the whole build (the cfg above); the loads read a
-        // 16-byte constant of a 3-entry table indexed by an axis below 3.
-        unsafe {
-            let d = __m128::from(Vec3A::from(dir));
-            let a = _mm_and_ps(d, _mm_castsi128_ps(_mm_set1_epi32(i32::MAX)));
-            // (|x|, |x|, |y|) > (|y|, |z|, |z|)
-            let left = _mm_permute_ps::<0b11_01_00_00>(a);
-            let right = _mm_permute_ps::<0b11_10_10_01>(a);
-            let key = _mm_movemask_ps(_mm_cmpgt_ps(left, right)) & 0b111;
-            let kz = AXIS[key as usize] as usize;
-            let permutation = PERMUTATIONS[kz].0;
-            // (d[kx], d[ky], d[kz], 0)
-            let p = _mm_permutevar_ps(d, permutation);
-            // (−d[kx], −d[ky], 1, ·) / d[kz]
-            let numerator =
-                _mm_blend_ps::<0b0100>(_mm_xor_ps(p, _mm_set1_ps(-0.0)), _mm_set1_ps(1.0));
-            let shear = _mm_div_ps(numerator, _mm_permute_ps::<0b10_10_10_10>(p));
-            WatertightRay {
-                origin: origin.into(),
-                #[cfg(test)]
-                kz,
-                shear: Vec3A::from(shear),
-                permutation,
-            }
-        }
-    }
-
-    /// The set-up in plain Rust: the version without AVX, and the reference of the AVX one.
-    #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
-    #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx"))))]
-    pub(super) fn new_portable(origin: Vec3, dir: Vec3) -> Self {
         let a = dir.abs();
         let kz = if a.x > a.y && a.x > a.z {
             0
@@ -97,17 +40,15 @@ impl WatertightRay {
         let shear = Vec3A::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]);
         WatertightRay {
             origin: origin.into(),
+            #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx"))))]
             kz,
             shear,
+            // SAFETY: SSE2 is part of x86-64.
             #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-            permutation: PERMUTATIONS[kz].0,
+            permutation: unsafe {
+                std::arch::x86_64::_mm_setr_epi32(kx as i32, ky as i32, kz as i32, 3)
+            },
         }
-    }
-
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-    #[inline(always)]
-    pub(super) fn new(origin: Vec3, dir: Vec3) -> Self {
-        Self::new_portable(origin, dir)
     }
 
     /// The sheared vertices' x, y and z (vertex 0, 1, 2 in each) and the edge functions
@@ -268,20 +209,14 @@ impl WatertightRay {
             let e = n * f32::EPSILON * 0.5;
             e / (1.0 - e)
         };
-        // Maxima of finite magnitudes: a comparison is one instruction where f32::max, which
-        // must skip a NaN, takes three.
-        let max3 = |a: f32, b: f32, c: f32| {
-            let ab = if a > b { a } else { b };
-            if ab > c { ab } else { c }
-        };
-        let max_zt = (max3(p0z.abs(), p1z.abs(), p2z.abs()) * s.z).abs();
-        let max_xt = max3(p0x.abs(), p1x.abs(), p2x.abs());
-        let max_yt = max3(p0y.abs(), p1y.abs(), p2y.abs());
+        let max_zt = (p0z.abs().max(p1z.abs()).max(p2z.abs()) * s.z).abs();
+        let max_xt = p0x.abs().max(p1x.abs()).max(p2x.abs());
+        let max_yt = p0y.abs().max(p1y.abs()).max(p2y.abs());
         let delta_z = gamma(3.0) * max_zt;
         let delta_x = gamma(5.0) * (max_xt + max_zt);
         let delta_y = gamma(5.0) * (max_yt + max_zt);
         let delta_e = 2.0 * (gamma(2.0) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-        let max_e = max3(e0.abs(), e1.abs(), e2.abs());
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
         let delta_t = 3.0
             * (gamma(3.0) * max_e * max_zt + delta_e * max_zt + delta_z * max_e)
             * inv_det.abs();
@@ -329,36 +264,6 @@ mod tests {
             wr.intersect(&tri, 1.5).is_none(),
             "hit beyond tmax must be rejected"
         );
-    }
-
-    /// The set-up gives the portable version's axis and shear bits, on random directions and
-    /// on those with tied or zero components (where the choice of axis is decided by ties).
-    #[test]
-    fn set_up_agrees_with_the_portable_version() {
-        let mut sampler = crate::math::Sampler::for_pixel(12, 0);
-        let mut dirs: Vec<Vec3> = (0..20_000)
-            .map(|_| crate::math::square_to_uniform_sphere(sampler.next_2d()))
-            .collect();
-        for x in [-1.0f32, -0.0, 0.0, 1.0] {
-            for y in [-1.0f32, -0.0, 0.0, 1.0] {
-                for z in [-1.0f32, -0.0, 0.0, 1.0] {
-                    let d = Vec3::new(x, y, z);
-                    if d.length() > 0.0 {
-                        dirs.push(d / d.length());
-                    }
-                }
-            }
-        }
-        for dir in dirs {
-            let fast = WatertightRay::new(Vec3::ONE, dir);
-            let portable = WatertightRay::new_portable(Vec3::ONE, dir);
-            assert_eq!(fast.kz, portable.kz, "{dir}");
-            assert_eq!(
-                fast.shear.to_array().map(f32::to_bits),
-                portable.shear.to_array().map(f32::to_bits),
-                "{dir}"
-            );
-        }
     }
 
     /// The SSE edge functions give the portable version's bits (or both reject), on random
