@@ -5,7 +5,7 @@
 //! pay a traversal from the root when the next wall is known to be far).
 
 use super::Accel;
-use super::wide::{LEAF, WideNode};
+use super::wide::{LEAF, WideNode, leaf_slots};
 use glam::{Vec3, Vec3A};
 
 /// Squared distance from `p` to the closest point of the triangle, by the Voronoi-region
@@ -130,8 +130,7 @@ impl Accel {
                         best2 = cd2;
                         continue;
                     }
-                    let first = (code & !LEAF) >> 2;
-                    for slot in first..first + (code & 3) {
+                    for slot in leaf_slots(code) {
                         let t2 = triangle_distance2(q, &self.triangles[slot as usize]);
                         if t2 < best2 {
                             best2 = t2;

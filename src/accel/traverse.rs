@@ -17,7 +17,7 @@
 //! (see `wide`). The caller's origin shift (see `Accel::shifted_ray`) keeps every
 //! box that holds a hit in (0, tmax) at an exit distance well above zero.
 
-use super::wide::{LEAF, WideNode};
+use super::wide::{LEAF, WideNode, leaf_slots};
 use glam::Vec3A;
 use std::mem::MaybeUninit;
 
@@ -50,7 +50,6 @@ impl NodeRay {
         const MIN_DIR: f32 = 1e-18;
         let small = dir.abs().cmplt(Vec3A::splat(MIN_DIR));
         let d = Vec3A::select(small, Vec3A::splat(MIN_DIR).copysign(dir), dir);
-        // No component is zero now, so a sign bit is a negative direction.
         let negative = [d.x < 0.0, d.y < 0.0, d.z < 0.0].map(usize::from);
         NodeRay {
             origin: origin.to_array(),
@@ -205,7 +204,7 @@ impl Stack {
 #[inline(always)]
 fn prefetch_child(nodes: &[WideNode], code: u32, leaf_address: &impl Fn(u32) -> *const u8) {
     let node = nodes.as_ptr().wrapping_add(code as usize).cast::<u8>();
-    let leaf = leaf_address((code & !LEAF) >> 2);
+    let leaf = leaf_address(leaf_slots(code).start);
     prefetch_lines(if code & LEAF == 0 { node } else { leaf }, 4);
 }
 
@@ -334,8 +333,7 @@ pub fn closest(
                 continue;
             }
         } else {
-            let first = (current & !LEAF) >> 2;
-            for slot in first..first + (current & 3) {
+            for slot in leaf_slots(current) {
                 counter.triangle();
                 if let Some(t) = test.test(slot, best_t) {
                     best_t = t;
@@ -397,9 +395,7 @@ fn unordered(
         while leaves != 0 {
             let child = leaves.trailing_zeros() as usize;
             leaves &= leaves - 1;
-            let code = node.children[child];
-            let first = (code & !LEAF) >> 2;
-            for slot in first..first + (code & 3) {
+            for slot in leaf_slots(node.children[child]) {
                 if visit(slot) {
                     return true;
                 }

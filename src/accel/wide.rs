@@ -18,6 +18,13 @@ use obvhs::cwbvh::node::CwBvhNode;
 /// by 2, with its primitive count (1 to 3) in the low bits; without it, a node index.
 pub const LEAF: u32 = 1 << 31;
 
+/// The primitive slots of leaf code `code` (one with [`LEAF`] set).
+#[inline(always)]
+pub fn leaf_slots(code: u32) -> std::ops::Range<u32> {
+    let first = (code & !LEAF) >> 2;
+    first..first + (code & 3)
+}
+
 /// One node's 8 child boxes and children.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
@@ -117,8 +124,8 @@ fn tighten(
         }
         let code = nodes[index].children[child];
         let (lo, hi) = if code & LEAF != 0 {
-            let first = ((code & !LEAF) >> 2) as usize;
-            triangles[first..first + (code & 3) as usize]
+            let slots = leaf_slots(code);
+            triangles[slots.start as usize..slots.end as usize]
                 .iter()
                 .flatten()
                 .fold(
