@@ -1,6 +1,6 @@
 //! What the machine can give a run: memory, checked before large allocations so that an input
 //! too large for this machine is refused with the numbers instead of aborting the process; and
-//! large pages for the arrays that traversal reads at random.
+//! large pages for the arrays that traversal reads at random; and prefetch hints for them.
 
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -87,6 +87,31 @@ fn advise_huge_pages(start: usize, bytes: usize, advice: HugePageAdvice) {
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (start, bytes, advice);
+}
+
+/// Asks for the cache lines that `value` spans, ahead of reading it (a no-op off x86-64).
+#[inline(always)]
+pub fn prefetch<T>(value: &T) {
+    let start = (value as *const T).cast::<u8>();
+    // From the line that holds the first byte to the one that holds the last.
+    let offset = start as usize % 64;
+    let lines = (offset + std::mem::size_of::<T>()).div_ceil(64);
+    for line in 0..lines {
+        prefetch_line(start.wrapping_sub(offset).wrapping_add(64 * line));
+    }
+}
+
+/// Asks for the cache line that holds address `p` (a no-op off x86-64). `p` need not point
+/// into an allocation: a prefetch is a hint that never faults.
+#[inline(always)]
+pub fn prefetch_line(p: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 #[cfg(test)]

@@ -18,6 +18,7 @@
 //! box that holds a hit in (0, tmax) at an exit distance well above zero.
 
 use super::wide::{LEAF, WideNode, leaf_slots};
+use crate::system::prefetch_line;
 use glam::Vec3A;
 use std::mem::MaybeUninit;
 
@@ -220,19 +221,6 @@ fn prefetch_lines(p: *const u8, lines: usize) {
     for line in 0..lines {
         prefetch_line(p.wrapping_add(64 * line));
     }
-}
-
-/// Asks for the cache line that holds address `p` (a no-op off x86-64). `p` need not point
-/// into an allocation: a prefetch is a hint that never faults.
-#[inline(always)]
-fn prefetch_line(p: *const u8) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: prefetching never faults, whatever the address.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast())
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
 }
 
 /// Shadow-ray traversal: stops at the first primitive that `blocks`. Children are visited in

@@ -126,7 +126,10 @@ pub struct Geometry {
     pub shading: Vec<TriangleShading>,
 }
 
+/// Aligned to cache lines: its 100 bytes then lie on exactly two lines (packed, a record
+/// straddled three one time in three), both asked for while the search that finds it goes on.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 pub struct TriangleShading {
     pub p: [Vec3; 3],
     pub n: [Vec3; 3],
@@ -247,7 +250,19 @@ pub struct Scene {
 
 impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.accel.intersect(ray)
+        // Ask for the shading record of each closest hit so far while the search goes on:
+        // `surface` reads it next (it lay on a cache miss, half of `surface`'s time).
+        self.accel
+            .intersect_hinting(ray, |triangle| self.prefetch_shading(triangle))
+    }
+
+    /// Asks for the memory `surface` reads about scene triangle `triangle` (its shading
+    /// record), ahead of the call.
+    #[inline(always)]
+    pub fn prefetch_shading(&self, triangle: u32) {
+        if let Some(record) = self.geometry.shading.get(triangle as usize) {
+            crate::system::prefetch(record);
+        }
     }
 
     /// The closest hit on any triangle but `skip` (see `Accel::intersect_skipping`).
@@ -257,6 +272,14 @@ impl Scene {
 
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
+    }
+
+    /// True if no material scatters below its surface (no subsurface or volume interior):
+    /// paths then only meet surfaces, and the renderer traces them as a wavefront.
+    pub fn surface_only(&self) -> bool {
+        self.materials
+            .iter()
+            .all(|m| m.subsurface.is_none() && m.volume.is_none())
     }
 
     pub fn environment(&self) -> Option<(u32, &EnvironmentLight)> {
