@@ -7,5 +7,7 @@ mod subsurface;
 mod texture_space;
 mod walk;
 mod walk_nee;
+mod wavefront;
 
 pub use path::{NoObserver, PathTracer, RayObserver, TraceStats};
+pub use wavefront::Wavefront;

@@ -251,37 +251,43 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         u_point: glam::Vec2,
         f_cos_pdf: impl Fn(Vec3) -> Option<(Rgb, f32)>,
     ) -> Rgb {
-        if !self.scene.integrator.light_sampling {
-            return Rgb::BLACK;
+        match self.light_sample(si, u_light, u_point, f_cos_pdf) {
+            Some((shadow, direct)) if self.unoccluded(&shadow) => direct,
+            _ => Rgb::BLACK,
         }
-        let Some(distribution) = &self.scene.light_distribution else {
-            return Rgb::BLACK;
-        };
+    }
+
+    /// Next-event estimation's light sample at `si` (see `direct_light`) with the shadow ray
+    /// it needs, not yet traced: its contribution counts if the ray is unoccluded.
+    pub(super) fn light_sample(
+        &self,
+        si: &SurfaceHit,
+        u_light: f32,
+        u_point: glam::Vec2,
+        f_cos_pdf: impl Fn(Vec3) -> Option<(Rgb, f32)>,
+    ) -> Option<(Ray, Rgb)> {
+        if !self.scene.integrator.light_sampling {
+            return None;
+        }
+        let distribution = self.scene.light_distribution.as_ref()?;
         let (light_index, pmf, _) = distribution.sample_discrete(u_light);
-        let Some(ls) = self.scene.lights[light_index].sample_li(si.p, u_point) else {
-            return Rgb::BLACK;
-        };
-        let Some((f, scatter_pdf)) = f_cos_pdf(ls.wi) else {
-            return Rgb::BLACK;
-        };
+        let ls = self.scene.lights[light_index].sample_li(si.p, u_point)?;
+        let (f, scatter_pdf) = f_cos_pdf(ls.wi)?;
         if f.is_black() {
-            return Rgb::BLACK;
+            return None;
         }
         let shadow = if ls.distance.is_finite() {
             si.spawn_ray_to(si.p + ls.wi * ls.distance)
         } else {
             si.spawn_ray(ls.wi)
         };
-        if !self.unoccluded(&shadow) {
-            return Rgb::BLACK;
-        }
         let pdf_light = pmf as f32 * ls.pdf;
         let w = if ls.is_delta {
             1.0
         } else {
             power_heuristic(pdf_light, scatter_pdf)
         };
-        f * ls.li * (w / pdf_light)
+        Some((shadow, f * ls.li * (w / pdf_light)))
     }
 
     /// Radiance arriving at the camera along `ray`.
@@ -315,38 +321,12 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         loop {
             let walk_exit = self.walk_exit.take();
             let Some(hit) = self.trace(&ray) else {
-                if let Some((index, env)) = scene.environment() {
-                    let le = env.eval(ray.dir);
-                    let w = if prev_delta || !settings.light_sampling {
-                        1.0
-                    } else {
-                        power_heuristic(prev_pdf, scene.light_pmf(index) * env.pdf(ray.dir))
-                    };
-                    l += beta * le * w;
-                }
+                self.add_environment(&ray, beta, prev_delta, prev_pdf, &mut l);
                 break;
             };
             let si = scene.surface(&hit);
             let object = &scene.objects[si.object as usize];
-            if let Some(light_index) = object.light {
-                if let Light::Area(area) = &scene.lights[light_index as usize] {
-                    let le = area.emitted(si.ng, -ray.dir, si.uv);
-                    if !le.is_black() {
-                        let w = if let Some(exit) = walk_exit {
-                            self.walk_exit_weight(&exit, si.p, si.ng, light_index)
-                        } else if prev_delta || !settings.light_sampling {
-                            1.0
-                        } else {
-                            power_heuristic(
-                                prev_pdf,
-                                scene.light_pmf(light_index)
-                                    * area.pdf_solid_angle(si.t, ray.dir, si.ng),
-                            )
-                        };
-                        l += beta * le * w;
-                    }
-                }
-            }
+            self.add_emitted(&si, &ray, walk_exit, beta, prev_delta, prev_pdf, &mut l);
             if bounces >= settings.max_depth {
                 break;
             }
@@ -390,26 +370,98 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
             prev_delta = next.delta;
             eta_scale *= next.eta_scale;
             bounces += 1;
-
-            if settings.russian_roulette && bounces >= settings.rr_start_depth {
-                let rr = (beta * eta_scale).max_component();
-                if rr < 1.0 {
-                    let q = (1.0 - rr).max(0.0);
-                    if sampler.next_1d() < q {
-                        break;
-                    }
-                    beta /= 1.0 - q;
-                }
-            }
-            if !beta.is_valid_radiance() || beta.is_black() {
+            if !self.survives(&mut beta, eta_scale, bounces, sampler) {
                 break;
             }
         }
         l
     }
 
+    /// Adds to `l` what a path with throughput `beta` sees of the environment along `ray`,
+    /// which left a vertex that chose it with density `prev_pdf` (unless `prev_delta`).
+    pub(super) fn add_environment(
+        &self,
+        ray: &Ray,
+        beta: Rgb,
+        prev_delta: bool,
+        prev_pdf: f32,
+        l: &mut Rgb,
+    ) {
+        let scene = self.scene;
+        if let Some((index, env)) = scene.environment() {
+            let le = env.eval(ray.dir);
+            let w = if prev_delta || !scene.integrator.light_sampling {
+                1.0
+            } else {
+                power_heuristic(prev_pdf, scene.light_pmf(index) * env.pdf(ray.dir))
+            };
+            *l += beta * le * w;
+        }
+    }
+
+    /// Adds to `l` the emission of the area light `ray` hit at `si`, weighted against the
+    /// light sample of the vertex it left (or of the walk that left it, `walk_exit`).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn add_emitted(
+        &mut self,
+        si: &SurfaceHit,
+        ray: &Ray,
+        walk_exit: Option<super::walk_nee::WalkExit>,
+        beta: Rgb,
+        prev_delta: bool,
+        prev_pdf: f32,
+        l: &mut Rgb,
+    ) {
+        let scene = self.scene;
+        let Some(light_index) = scene.objects[si.object as usize].light else {
+            return;
+        };
+        let Light::Area(area) = &scene.lights[light_index as usize] else {
+            return;
+        };
+        let le = area.emitted(si.ng, -ray.dir, si.uv);
+        if le.is_black() {
+            return;
+        }
+        let w = if let Some(exit) = walk_exit {
+            self.walk_exit_weight(&exit, si.p, si.ng, light_index)
+        } else if prev_delta || !scene.integrator.light_sampling {
+            1.0
+        } else {
+            power_heuristic(
+                prev_pdf,
+                scene.light_pmf(light_index) * area.pdf_solid_angle(si.t, ray.dir, si.ng),
+            )
+        };
+        *l += beta * le * w;
+    }
+
+    /// Russian roulette after `bounces` scattering events, on the throughput without the
+    /// radiance scaling of refraction (`eta_scale`); false where the path ends (also where its
+    /// throughput is black or not finite).
+    pub(super) fn survives(
+        &self,
+        beta: &mut Rgb,
+        eta_scale: f32,
+        bounces: u32,
+        sampler: &mut Sampler,
+    ) -> bool {
+        let settings = self.scene.integrator;
+        if settings.russian_roulette && bounces >= settings.rr_start_depth {
+            let rr = (*beta * eta_scale).max_component();
+            if rr < 1.0 {
+                let q = (1.0 - rr).max(0.0);
+                if sampler.next_1d() < q {
+                    return false;
+                }
+                *beta /= 1.0 - q;
+            }
+        }
+        beta.is_valid_radiance() && !beta.is_black()
+    }
+
     /// An opaque (or clear) surface: direct light through the BSDF, then a BSDF sample.
-    fn scatter_surface(
+    pub(super) fn scatter_surface(
         &mut self,
         si: &SurfaceHit,
         wo_world: Vec3,
@@ -417,6 +469,24 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         beta: &mut Rgb,
         l: &mut Rgb,
         sampler: &mut Sampler,
+    ) -> Option<Continuation> {
+        self.scatter_surface_with(si, wo_world, bsdf, beta, sampler, |tracer, shadow, c| {
+            if tracer.unoccluded(&shadow) {
+                *l += c;
+            }
+        })
+    }
+
+    /// As `scatter_surface`, handing the light sample's shadow ray and the contribution it
+    /// carries (throughput included) to `direct`, which traces it now or later.
+    pub(super) fn scatter_surface_with(
+        &mut self,
+        si: &SurfaceHit,
+        wo_world: Vec3,
+        bsdf: Option<&crate::bsdf::Bsdf>,
+        beta: &mut Rgb,
+        sampler: &mut Sampler,
+        direct: impl FnOnce(&mut Self, Ray, Rgb),
     ) -> Option<Continuation> {
         let bsdf = bsdf?;
         let frame = Frame::from_normal(si.ns);
@@ -426,14 +496,18 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         }
         if bsdf.flags().has_non_delta() {
             let ng = si.ng;
-            let direct = self.direct_light(si, sampler, |wi| {
+            let u_light = sampler.next_1d();
+            let u_point = sampler.next_2d();
+            let sample = self.light_sample(si, u_light, u_point, |wi| {
                 let wi_local = frame.to_local(wi);
                 same_event(ng, wo_world, wi, wo_local, wi_local).then(|| {
                     let (f, pdf) = bsdf.eval_pdf(wo_local, wi_local, TransportMode::Radiance);
                     (f * wi_local.z.abs(), pdf)
                 })
             });
-            *l += *beta * direct;
+            if let Some((shadow, d)) = sample {
+                direct(self, shadow, *beta * d);
+            }
         } else {
             // Keep the random streams aligned whatever the BSDF.
             sampler.next_1d();

@@ -12,7 +12,7 @@ pub mod film;
 pub use film::Film;
 
 use crate::image::Image;
-use crate::integrator::{PathTracer, RayObserver, TraceStats};
+use crate::integrator::{PathTracer, RayObserver, TraceStats, Wavefront};
 use crate::math::Sampler;
 use crate::scene::Scene;
 use glam::Vec2;
@@ -22,6 +22,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 pub const TILE_SIZE: u32 = 16;
+
+/// Paths traced together in a surface-only scene's wavefront (whole pixels' samples: at least
+/// one pixel's).
+const WAVEFRONT_PATHS: usize = 256;
 
 /// A pass aims at this long, so an interrupt loses at most about this much work and the
 /// progress of checkpoints and time limits is fine-grained; shorter when checkpoints are more
@@ -149,44 +153,66 @@ fn render_pass<O: RayObserver + Send>(
     make_observer: &(dyn Fn() -> O + Sync),
 ) -> Option<PassResult<O>> {
     let width = film.width;
+    let surface_only = scene.surface_only();
     let results: Vec<TileResult<O>> = tiles
         .par_iter()
         .map(|tile| {
             let mut tracer = PathTracer::with_observer(scene, make_observer());
             let mut stats = RenderStats::default();
             let mut sums = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
-            for y in tile.y0..tile.y1 {
-                for x in tile.x0..tile.x1 {
+            let pixels = (tile.y0..tile.y1).flat_map(|y| {
+                (tile.x0..tile.x1).map(move |x| (x, y, y as u64 * width as u64 + x as u64))
+            });
+            // A pixel's samples of the pass: each one's camera ray and the sampler its path
+            // goes on drawing from.
+            let samples_of = |(x, y, pixel_index): (u32, u32, u64)| {
+                let scrambles =
+                    crate::sampler::PixelScrambles::for_kind(film.sampler, film.seed, pixel_index);
+                (first..last).map(move |s| {
+                    let mut sampler = Sampler::for_render_sample_with(
+                        scrambles.as_ref(),
+                        film.seed,
+                        pixel_index,
+                        s,
+                    );
+                    let jitter = sampler.next_2d();
+                    let film_point = Vec2::new(x as f32, y as f32) + jitter;
+                    (scene.camera.generate_ray(film_point), sampler)
+                })
+            };
+            if surface_only {
+                // Batches of whole pixels' samples, traced as a wavefront; each pixel's
+                // samples are summed in order, as below.
+                let pixels: Vec<_> = pixels.collect();
+                let per_pixel = (last - first) as usize;
+                let pixels_per_batch = (WAVEFRONT_PATHS / per_pixel).max(1);
+                let mut wavefront = Wavefront::default();
+                let mut radiance = Vec::new();
+                for batch in pixels.chunks(pixels_per_batch) {
                     if stop() {
                         return None;
                     }
-                    let pixel_index = y as u64 * width as u64 + x as u64;
-                    let mut sum = film.sums[pixel_index as usize];
-                    let scrambles = crate::sampler::PixelScrambles::for_kind(
-                        film.sampler,
-                        film.seed,
-                        pixel_index,
-                    );
-                    for s in first..last {
-                        let mut sampler = Sampler::for_render_sample_with(
-                            scrambles.as_ref(),
-                            film.seed,
-                            pixel_index,
-                            s,
-                        );
-                        let jitter = sampler.next_2d();
-                        let ray = scene
-                            .camera
-                            .generate_ray(Vec2::new(x as f32, y as f32) + jitter);
-                        let l = tracer.radiance(ray, &mut sampler);
-                        stats.samples += 1;
-                        if l.is_valid_radiance() {
-                            sum[0] += l.r as f64;
-                            sum[1] += l.g as f64;
-                            sum[2] += l.b as f64;
-                        } else {
-                            stats.dropped_samples += 1;
+                    let starts = batch.iter().flat_map(|&pixel| samples_of(pixel));
+                    wavefront.radiance(&mut tracer, starts, &mut radiance);
+                    for (&(_, _, pixel_index), samples) in
+                        batch.iter().zip(radiance.chunks(per_pixel))
+                    {
+                        let mut sum = film.sums[pixel_index as usize];
+                        for &l in samples {
+                            accumulate(&mut sum, l, &mut stats);
                         }
+                        sums.push(sum);
+                    }
+                }
+            } else {
+                for pixel in pixels {
+                    if stop() {
+                        return None;
+                    }
+                    let mut sum = film.sums[pixel.2 as usize];
+                    for (ray, mut sampler) in samples_of(pixel) {
+                        let l = tracer.radiance(ray, &mut sampler);
+                        accumulate(&mut sum, l, &mut stats);
                     }
                     sums.push(sum);
                 }
@@ -206,6 +232,19 @@ fn render_pass<O: RayObserver + Send>(
         observers.push(observer);
     }
     Some((all_sums, stats, observers))
+}
+
+/// Adds a sample's radiance to its pixel's sum, or counts it dropped if it is not a finite,
+/// non-negative radiance.
+fn accumulate(sum: &mut [f64; 3], l: crate::color::Rgb, stats: &mut RenderStats) {
+    stats.samples += 1;
+    if l.is_valid_radiance() {
+        sum[0] += l.r as f64;
+        sum[1] += l.g as f64;
+        sum[2] += l.b as f64;
+    } else {
+        stats.dropped_samples += 1;
+    }
 }
 
 fn commit_pass(film: &mut Film, tiles: &[Tile], sums: Vec<Vec<[f64; 3]>>, last: u32) {
