@@ -217,15 +217,7 @@ impl Accel {
 
     /// The closest hit in (0, tmax), beyond the rounding error of t.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, u32::MAX, true, &mut (), |_| {})
-    }
-
-    /// As [`Accel::intersect`], calling `hint(triangle)` with each scene triangle the search
-    /// accepts as its closest hit so far: the caller can ask for the memory it will read about
-    /// the final one while the search goes on (a shading record's load otherwise waits on a
-    /// cache miss when the search returns).
-    pub fn intersect_hinting(&self, ray: &Ray, hint: impl Fn(u32)) -> Option<Hit> {
-        self.closest(ray, u32::MAX, true, &mut (), hint)
+        self.closest(ray, u32::MAX, true, &mut ())
     }
 
     /// The closest hit in (0, tmax) on any triangle but `skip` (a scene triangle index),
@@ -235,12 +227,12 @@ impl Accel {
     /// units), a tenth of a free path at σt = 1e4 mm⁻¹, and would be skipped unattenuated by
     /// every walk that starts at a wall; and a scattering point next to a wall must meet it.
     pub fn intersect_skipping(&self, ray: &Ray, skip: u32) -> Option<Hit> {
-        self.closest(ray, skip, false, &mut (), |_| {})
+        self.closest(ray, skip, false, &mut ())
     }
 
     /// As [`Accel::intersect`], counting the nodes and triangles the search tests.
     pub fn intersect_counted(&self, ray: &Ray, counts: &mut TraversalCounts) -> Option<Hit> {
-        self.closest(ray, u32::MAX, true, counts, |_| {})
+        self.closest(ray, u32::MAX, true, counts)
     }
 
     fn closest(
@@ -249,11 +241,10 @@ impl Accel {
         skip: u32,
         conservative: bool,
         counter: &mut impl traverse::Counter,
-        hint: impl Fn(u32),
     ) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let traversal = Self::shifted_ray(ray);
-        let mut test = ClosestTest::new(self, ray, traversal.shift, skip, conservative, hint);
+        let mut test = ClosestTest::new(self, ray, traversal.shift, skip, conservative);
         let node_ray = traverse::NodeRay::new(traversal.origin, traversal.dir);
         let slot = match traverse::closest(
             &self.wide,
@@ -274,7 +265,7 @@ impl Accel {
         &self,
         bvh: &CwBvh,
         traversal: obvhs::ray::Ray,
-        test: &mut ClosestTest<impl Fn(u32)>,
+        test: &mut ClosestTest,
     ) -> Option<u32> {
         use traverse::LeafTest;
         let mut hit = RayHit::none();
@@ -289,7 +280,7 @@ impl Accel {
     pub fn intersect_by_obvhs(&self, ray: &Ray) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let traversal = Self::shifted_ray(ray);
-        let mut test = ClosestTest::new(self, ray, traversal.shift, u32::MAX, true, |_| {});
+        let mut test = ClosestTest::new(self, ray, traversal.shift, u32::MAX, true);
         let slot = self.obvhs_closest(bvh, traversal.to_obvhs(), &mut test)?;
         Some(test.hit(slot))
     }
@@ -370,7 +361,7 @@ impl Accel {
 /// always-inlined method rather than a closure: whether LLVM inlined a closure of this size
 /// into the search flipped with unrelated changes (once costing 20 million instructions on a
 /// 16-spp surface render).
-struct ClosestTest<'a, H: Fn(u32)> {
+struct ClosestTest<'a> {
     accel: &'a Accel,
     wr: WatertightRay,
     /// The segment's end on the true ray's scale.
@@ -383,11 +374,9 @@ struct ClosestTest<'a, H: Fn(u32)> {
     /// The last accepted hit's (t, b1, b2): the closest, since a hit is only accepted if it
     /// is nearer than every one before it.
     best: (f32, f32, f32),
-    /// Told each accepted hit's scene triangle (see [`Accel::intersect_hinting`]).
-    hint: H,
 }
 
-impl<H: Fn(u32)> traverse::LeafTest for ClosestTest<'_, H> {
+impl traverse::LeafTest for ClosestTest<'_> {
     #[inline(always)]
     fn test(&mut self, slot: u32, tmax: f32) -> Option<f32> {
         let accel = self.accel;
@@ -401,7 +390,6 @@ impl<H: Fn(u32)> traverse::LeafTest for ClosestTest<'_, H> {
         {
             Some((t, b1, b2)) if t + self.shift < tmax => {
                 self.best = (t, b1, b2);
-                (self.hint)(accel.scene_index[slot as usize]);
                 Some(t + self.shift)
             }
             _ => None,
@@ -409,15 +397,8 @@ impl<H: Fn(u32)> traverse::LeafTest for ClosestTest<'_, H> {
     }
 }
 
-impl<'a, H: Fn(u32)> ClosestTest<'a, H> {
-    fn new(
-        accel: &'a Accel,
-        ray: &Ray,
-        shift: f32,
-        skip: u32,
-        conservative: bool,
-        hint: H,
-    ) -> Self {
+impl<'a> ClosestTest<'a> {
+    fn new(accel: &'a Accel, ray: &Ray, shift: f32, skip: u32, conservative: bool) -> Self {
         ClosestTest {
             accel,
             wr: WatertightRay::new(ray.origin, ray.dir),
@@ -426,7 +407,6 @@ impl<'a, H: Fn(u32)> ClosestTest<'a, H> {
             skip,
             conservative,
             best: (0.0, 0.0, 0.0),
-            hint,
         }
     }
 

@@ -126,10 +126,7 @@ pub struct Geometry {
     pub shading: Vec<TriangleShading>,
 }
 
-/// Aligned to cache lines: its 100 bytes then lie on exactly two lines (packed, a record
-/// straddled three one time in three), both asked for while the search that finds it goes on.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
 pub struct TriangleShading {
     pub p: [Vec3; 3],
     pub n: [Vec3; 3],
@@ -250,14 +247,12 @@ pub struct Scene {
 
 impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        // Ask for the shading record of each closest hit so far while the search goes on:
-        // `surface` reads it next (it lay on a cache miss, half of `surface`'s time).
-        self.accel
-            .intersect_hinting(ray, |triangle| self.prefetch_shading(triangle))
+        self.accel.intersect(ray)
     }
 
     /// Asks for the memory `surface` reads about scene triangle `triangle` (its shading
-    /// record), ahead of the call.
+    /// record, whose load is otherwise a cache miss that half of `surface`'s time waits on),
+    /// ahead of the call.
     #[inline(always)]
     pub fn prefetch_shading(&self, triangle: u32) {
         if let Some(record) = self.geometry.shading.get(triangle as usize) {
