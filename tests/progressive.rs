@@ -259,3 +259,43 @@ fn pass_sizes_and_thread_counts_do_not_change_a_pixel() {
     );
     assert!(film.image() == reference, "passes changed the image");
 }
+
+/// A surface-only scene's paths are traced as a wavefront; its image has the bits of the same
+/// paths traced one by one, whatever the passes and threads.
+#[test]
+fn a_wavefront_render_has_the_bits_of_a_path_by_path_render() {
+    let scene = lucent::scene::load_scene(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/harness/surfaces.toml"
+    )))
+    .unwrap();
+    assert!(scene.surface_only());
+    let options = lucent::render::RenderOptions {
+        spp: 6,
+        seed: 5,
+        sampler: scene.film.sampler,
+    };
+    let pool = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    let path_by_path =
+        pool(2).install(|| lucent::render::render_in_one_pass(&scene, options, false));
+    let one_pass = pool(1).install(|| lucent::render::render_in_one_pass(&scene, options, true));
+    // Passes of 1, 2 and 3 samples per pixel.
+    let passes =
+        pool(2).install(|| lucent::render::render(&scene, options, &ProgressBar::hidden()));
+    assert!(passes.stats.passes > 1);
+    assert_eq!(path_by_path.stats.trace, one_pass.stats.trace);
+    assert_eq!(path_by_path.stats.trace, passes.stats.trace);
+    assert!(
+        path_by_path.image == one_pass.image,
+        "the wavefront changed the image"
+    );
+    assert!(
+        path_by_path.image == passes.image,
+        "passes changed the wavefront's image"
+    );
+}

@@ -1,12 +1,14 @@
 //! `lucent bench`: BVH build time, the bare closest-hit and shadow throughput of the BVH on the
 //! renderer's own rays (recorded during a render), and the full renderer's rays per second;
 //! and the other measurements, one module each: the per-ray cost against mesh size
-//! (`scaling`), build quality against build time (`builds`), and what translucency and
-//! textures cost (`translucent`).
+//! (`scaling`), build quality against build time (`builds`), what translucency and
+//! textures cost (`translucent`), and what tracing surface paths as a wavefront gains
+//! (`wavefront`).
 
 mod builds;
 mod scaling;
 mod translucent;
+mod wavefront;
 
 pub use builds::{BuildRow, build_methods, builds};
 pub use scaling::{RendererScalingRow, ScalingRow, renderer_scaling, scaling};
@@ -14,6 +16,7 @@ pub use translucent::{
     TranslucentRow, best_time, make_opaque, random_walk_timing, textured_and_constant,
     translucent_row,
 };
+pub use wavefront::{WavefrontGain, wavefront_gain};
 
 use crate::accel::{Accel, BuildMethod, Ray};
 use crate::integrator::RayObserver;

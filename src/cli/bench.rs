@@ -30,6 +30,11 @@ pub struct BenchArgs {
     /// turn).
     #[arg(long, conflicts_with = "scaling")]
     builds: bool,
+    /// Measure instead what tracing a surface-only scene's paths as a wavefront gains: the
+    /// scene rendered `--repeats` times each way, alternating, wavefront and path by path
+    /// (the same image, bit for bit).
+    #[arg(long, conflicts_with_all = ["scaling", "builds"])]
+    wavefront: bool,
 }
 
 #[derive(Args)]
@@ -48,6 +53,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
     }
     if a.builds {
         return run_builds(&a);
+    }
+    if a.wavefront {
+        return run_wavefront(&a);
     }
     let scene = load_scene(&a.scene)?;
     let pool = thread_pool(a.threads)?;
@@ -105,6 +113,39 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "obvhs PLOC CwBvh       build {:.1} ms, closest hit {:.2} Mrays/s on the same rays (lucent builds with binned SAH)",
         r.ploc_build_ms,
         r.ploc_closest_rays_per_second / 1e6
+    );
+    Ok(())
+}
+
+fn run_wavefront(a: &BenchArgs) -> Result<()> {
+    let scene = load_scene(&a.scene)?;
+    let pool = thread_pool(a.threads)?;
+    let Some(g) = pool.install(|| lucent::bench::wavefront_gain(&scene, a.spp, a.repeats as usize))
+    else {
+        return Err(lucent::Error::input(
+            &a.scene,
+            "materials",
+            "the scene has a translucent or volume material, so its paths are traced one by one and no wavefront is measured",
+            "give --wavefront a scene whose materials are all surfaces (e.g. scenes/harness/surfaces.toml)",
+        ));
+    };
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&g).expect("a report of numbers serializes")
+        );
+        return Ok(());
+    }
+    out!(
+        "{}, {} spp, {} rounds: wavefront {:.3} s, path by path {:.3} s (medians); wavefront / path by path {:.3} (quartiles {:.3}-{:.3})",
+        a.scene.display(),
+        a.spp,
+        g.rounds,
+        g.wavefront_seconds_median,
+        g.path_by_path_seconds_median,
+        g.time_ratio_median,
+        g.time_ratio_quartiles.0,
+        g.time_ratio_quartiles.1
     );
     Ok(())
 }

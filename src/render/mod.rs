@@ -143,6 +143,9 @@ type TileResult<O> = Option<(Vec<[f64; 3]>, RenderStats, O)>;
 
 /// One pass: samples `first..last` of every pixel, added to the film's sums in sample order.
 /// Returns each tile's new sums, or None if `stop` fired (nothing is then changed).
+/// `wavefront` traces the paths of a surface-only scene as a [`Wavefront`] (the same bits as
+/// path by path, faster).
+#[allow(clippy::too_many_arguments)]
 fn render_pass<O: RayObserver + Send>(
     scene: &Scene,
     film: &Film,
@@ -151,9 +154,10 @@ fn render_pass<O: RayObserver + Send>(
     stop: &(dyn Fn() -> bool + Sync),
     progress: &ProgressBar,
     make_observer: &(dyn Fn() -> O + Sync),
+    wavefront: bool,
 ) -> Option<PassResult<O>> {
     let width = film.width;
-    let surface_only = scene.surface_only();
+    let surface_only = wavefront && scene.surface_only();
     let results: Vec<TileResult<O>> = tiles
         .par_iter()
         .map(|tile| {
@@ -308,6 +312,7 @@ pub fn render_film(
             &stop,
             progress,
             &|| crate::integrator::NoObserver,
+            true,
         ) else {
             break if control.interrupted() {
                 Stop::Interrupted
@@ -355,6 +360,20 @@ pub fn render(scene: &Scene, options: RenderOptions, progress: &ProgressBar) -> 
     }
 }
 
+/// As [`render`] in one pass, as a wavefront where the scene is surface-only if `wavefront`,
+/// path by path otherwise (the same image, bit for bit): what the wavefront gains is measured
+/// with it (`lucent bench --wavefront`).
+pub fn render_in_one_pass(scene: &Scene, options: RenderOptions, wavefront: bool) -> RenderOutput {
+    one_pass(
+        scene,
+        options,
+        &ProgressBar::hidden(),
+        || crate::integrator::NoObserver,
+        wavefront,
+    )
+    .0
+}
+
 /// As [`render`] in one pass, with a ray observer per tile; returns the observers in tile
 /// order.
 pub fn render_observed<O: RayObserver + Send>(
@@ -362,6 +381,18 @@ pub fn render_observed<O: RayObserver + Send>(
     options: RenderOptions,
     progress: &ProgressBar,
     make_observer: impl Fn() -> O + Sync,
+) -> (RenderOutput, Vec<O>) {
+    one_pass(scene, options, progress, make_observer, true)
+}
+
+/// Samples `0..options.spp` in one pass, as a wavefront where the scene allows it and
+/// `wavefront` asks (see [`render_pass`]).
+fn one_pass<O: RayObserver + Send>(
+    scene: &Scene,
+    options: RenderOptions,
+    progress: &ProgressBar,
+    make_observer: impl Fn() -> O + Sync,
+    wavefront: bool,
 ) -> (RenderOutput, Vec<O>) {
     let start = Instant::now();
     let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0)
@@ -375,6 +406,7 @@ pub fn render_observed<O: RayObserver + Send>(
         &|| false,
         progress,
         &make_observer,
+        wavefront,
     )
     .expect("a pass that is never stopped completes");
     commit_pass(&mut film, &tiles, sums, options.spp);
