@@ -1,6 +1,6 @@
 //! `lucent bench` and `lucent bench-translucent`: measured speed.
 
-use super::{out, thread_pool};
+use super::{out, out_json, thread_pool};
 use clap::Args;
 use lucent::Result;
 use lucent::scene::load_scene;
@@ -61,10 +61,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let pool = thread_pool(a.threads)?;
     let r = pool.install(|| lucent::bench::run(&scene, a.spp, a.repeats as usize));
     if a.json {
-        out!(
-            "{}",
-            serde_json::to_string_pretty(&r).expect("a report of numbers serializes")
-        );
+        out_json(&r);
         return Ok(());
     }
     out!(
@@ -130,10 +127,7 @@ fn run_wavefront(a: &BenchArgs) -> Result<()> {
         ));
     };
     if a.json {
-        out!(
-            "{}",
-            serde_json::to_string_pretty(&g).expect("a report of numbers serializes")
-        );
+        out_json(&g);
         return Ok(());
     }
     out!(
@@ -155,10 +149,7 @@ fn run_builds(a: &BenchArgs) -> Result<()> {
     let pool = thread_pool(a.threads)?;
     let rows = pool.install(|| lucent::bench::builds(&scene, a.spp, 7, a.repeats as usize));
     if a.json {
-        out!(
-            "{}",
-            serde_json::to_string_pretty(&rows).expect("a report of numbers serializes")
-        );
+        out_json(&rows);
         return Ok(());
     }
     let mut set = "";
@@ -206,10 +197,7 @@ fn run_scaling(a: &BenchArgs) -> Result<()> {
     let rendered = pool.install(|| lucent::bench::renderer_scaling(&levels, a.repeats as usize))?;
     if a.json {
         let report = serde_json::json!({ "searches": rows, "renderer": rendered });
-        out!(
-            "{}",
-            serde_json::to_string_pretty(&report).expect("a report of numbers serializes")
-        );
+        out_json(&report);
         return Ok(());
     }
     out!(
@@ -382,10 +370,7 @@ pub fn run_texture_space(a: BenchTextureSpaceArgs) -> Result<()> {
         &a.budgets,
     )?;
     if a.json {
-        out!(
-            "{}",
-            serde_json::to_string_pretty(&r).expect("a report of numbers serializes")
-        );
+        out_json(&r);
         return Ok(());
     }
     out!("scene {}", r.scene);

@@ -121,6 +121,14 @@ macro_rules! out {
 }
 pub(crate) use out;
 
+/// Prints a report of numbers as pretty JSON on stdout (`--json`).
+pub(crate) fn out_json(report: &impl serde::Serialize) {
+    out!(
+        "{}",
+        serde_json::to_string_pretty(report).expect("a report of numbers serializes")
+    );
+}
+
 /// The most worker threads lucent starts: far above any core count it is measured on, and
 /// low enough that a typo (`--threads 100000`) cannot exhaust the process's memory for stacks.
 pub const MAX_THREADS: usize = 1024;
