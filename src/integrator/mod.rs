@@ -1,5 +1,6 @@
 //! Light transport algorithms.
 
+mod emitters;
 pub mod path;
 pub mod reach;
 mod single;
