@@ -50,15 +50,24 @@ pub struct Wavefront {
 
 impl Wavefront {
     /// The radiance along each camera ray of `starts` (with the sampler its path draws from)
-    /// into `out`, in order: what `tracer.radiance` gives each, bit for bit. The scene must be
-    /// surface-only (no subsurface or volume material: [`crate::scene::Scene::surface_only`]).
+    /// into `out`, in order: what `tracer.radiance` gives each, bit for bit. A scene that is
+    /// not surface-only (a subsurface or volume material: [`crate::scene::Scene::surface_only`])
+    /// has its paths traced one by one.
     pub fn radiance<O: RayObserver>(
         &mut self,
         tracer: &mut PathTracer<'_, O>,
         starts: impl IntoIterator<Item = (Ray, Sampler)>,
         out: &mut Vec<Rgb>,
     ) {
-        debug_assert!(tracer.scene.surface_only());
+        out.clear();
+        if !tracer.scene.surface_only() {
+            out.extend(
+                starts
+                    .into_iter()
+                    .map(|(ray, mut sampler)| tracer.radiance(ray, &mut sampler)),
+            );
+            return;
+        }
         self.paths.clear();
         self.paths.extend(
             starts
@@ -77,7 +86,6 @@ impl Wavefront {
                     slot,
                 }),
         );
-        out.clear();
         out.resize(self.paths.len(), Rgb::BLACK);
         while !self.paths.is_empty() {
             self.hits.clear();
@@ -215,6 +223,40 @@ mod tests {
         for (i, (a, b)) in out.iter().zip(&expected).enumerate() {
             assert_eq!(bits(a), bits(b), "path {i}: {a:?} against {b:?}");
         }
+        assert_eq!(batch.stats, tracer.stats);
+    }
+
+    /// A scene with a translucent object is not traced as a wavefront: its paths go one by one
+    /// through `radiance`, with the same bits.
+    #[test]
+    fn a_translucent_scene_falls_back_to_path_by_path() {
+        let scene = crate::scene::load_scene(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenes/harness/marble.toml"
+        )))
+        .unwrap();
+        assert!(!scene.surface_only());
+        let start = |i: u32| {
+            let mut sampler = Sampler::for_pixel(9, i as u64);
+            let film = glam::Vec2::new(20.0 + (i % 8) as f32, 20.0 + (i / 8) as f32);
+            (scene.camera.generate_ray(film + sampler.next_2d()), sampler)
+        };
+        let mut tracer = PathTracer::new(&scene);
+        let expected: Vec<Rgb> = (0..64)
+            .map(|i| {
+                let (ray, mut sampler) = start(i);
+                tracer.radiance(ray, &mut sampler)
+            })
+            .collect();
+        let mut batch = PathTracer::new(&scene);
+        let mut out = Vec::new();
+        Wavefront::default().radiance(&mut batch, (0..64).map(start), &mut out);
+        let bits = |c: &Rgb| [c.r, c.g, c.b].map(f32::to_bits);
+        assert!(expected.iter().filter(|c| !c.is_black()).count() > 32);
+        assert_eq!(
+            out.iter().map(bits).collect::<Vec<_>>(),
+            expected.iter().map(bits).collect::<Vec<_>>()
+        );
         assert_eq!(batch.stats, tracer.stats);
     }
 }
