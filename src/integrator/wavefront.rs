@@ -185,78 +185,68 @@ fn advance<O: RayObserver>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Scene;
 
-    /// Every path of a batch gets the bits `radiance` gives it, on a scene with every surface
-    /// model the harness uses (diffuse, rough conductor, rough dielectric), an area light and
-    /// an environment, with Russian roulette.
-    #[test]
-    fn batch_radiance_has_the_bits_of_path_by_path_radiance() {
-        let scene = crate::scene::load_scene(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scenes/harness/surfaces.toml"
-        )))
-        .unwrap();
-        assert!(scene.surface_only());
-        // Each path's camera ray and sampler, made twice (a sampler is not cloned: no two
-        // paths may share a stream by accident).
-        let start = |i: u32| {
-            let pixel = (i * 7919) as u64 % (96 * 64);
-            let mut sampler = Sampler::for_pixel((i % 4) as u64, pixel);
-            let film = glam::Vec2::new((pixel % 96) as f32, (pixel / 96) as f32);
-            let ray = scene.camera.generate_ray(film + sampler.next_2d());
-            (ray, sampler)
-        };
-        let mut tracer = PathTracer::new(&scene);
-        let expected: Vec<Rgb> = (0..600)
+    fn harness_scene(name: &str) -> Scene {
+        let path = format!("{}/scenes/harness/{name}", env!("CARGO_MANIFEST_DIR"));
+        crate::scene::load_scene(std::path::Path::new(&path)).unwrap()
+    }
+
+    /// Traces paths `0..n` (`start(i)` makes path i's camera ray and sampler; it is called
+    /// twice per path, since a sampler is not cloned, so that no two paths share a stream by
+    /// accident) one by one and as a batch; asserts the same bits and the same ray counts,
+    /// and that more than `min_lit` paths carry light.
+    fn assert_batch_is_path_by_path(
+        scene: &Scene,
+        n: u32,
+        min_lit: usize,
+        start: impl Fn(u32) -> (Ray, Sampler),
+    ) {
+        let mut tracer = PathTracer::new(scene);
+        let expected: Vec<Rgb> = (0..n)
             .map(|i| {
                 let (ray, mut sampler) = start(i);
                 tracer.radiance(ray, &mut sampler)
             })
             .collect();
-        let mut batch = PathTracer::new(&scene);
+        let mut batch = PathTracer::new(scene);
         let mut out = Vec::new();
-        Wavefront::default().radiance(&mut batch, (0..600).map(start), &mut out);
+        Wavefront::default().radiance(&mut batch, (0..n).map(start), &mut out);
         let bits = |c: &Rgb| [c.r, c.g, c.b].map(f32::to_bits);
         assert_eq!(out.len(), expected.len());
         let lit = expected.iter().filter(|c| !c.is_black()).count();
-        assert!(lit > 300, "only {lit} of 600 paths carry light");
+        assert!(lit > min_lit, "only {lit} of {n} paths carry light");
         for (i, (a, b)) in out.iter().zip(&expected).enumerate() {
             assert_eq!(bits(a), bits(b), "path {i}: {a:?} against {b:?}");
         }
         assert_eq!(batch.stats, tracer.stats);
     }
 
+    /// Every path of a batch gets the bits `radiance` gives it, on a scene with every surface
+    /// model the harness uses (diffuse, rough conductor, rough dielectric), an area light and
+    /// an environment, with Russian roulette.
+    #[test]
+    fn batch_radiance_has_the_bits_of_path_by_path_radiance() {
+        let scene = harness_scene("surfaces.toml");
+        assert!(scene.surface_only());
+        assert_batch_is_path_by_path(&scene, 600, 300, |i| {
+            let pixel = (i * 7919) as u64 % (96 * 64);
+            let mut sampler = Sampler::for_pixel((i % 4) as u64, pixel);
+            let film = glam::Vec2::new((pixel % 96) as f32, (pixel / 96) as f32);
+            (scene.camera.generate_ray(film + sampler.next_2d()), sampler)
+        });
+    }
+
     /// A scene with a translucent object is not traced as a wavefront: its paths go one by one
     /// through `radiance`, with the same bits.
     #[test]
     fn a_translucent_scene_falls_back_to_path_by_path() {
-        let scene = crate::scene::load_scene(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scenes/harness/marble.toml"
-        )))
-        .unwrap();
+        let scene = harness_scene("marble.toml");
         assert!(!scene.surface_only());
-        let start = |i: u32| {
+        assert_batch_is_path_by_path(&scene, 64, 32, |i| {
             let mut sampler = Sampler::for_pixel(9, i as u64);
             let film = glam::Vec2::new(20.0 + (i % 8) as f32, 20.0 + (i / 8) as f32);
             (scene.camera.generate_ray(film + sampler.next_2d()), sampler)
-        };
-        let mut tracer = PathTracer::new(&scene);
-        let expected: Vec<Rgb> = (0..64)
-            .map(|i| {
-                let (ray, mut sampler) = start(i);
-                tracer.radiance(ray, &mut sampler)
-            })
-            .collect();
-        let mut batch = PathTracer::new(&scene);
-        let mut out = Vec::new();
-        Wavefront::default().radiance(&mut batch, (0..64).map(start), &mut out);
-        let bits = |c: &Rgb| [c.r, c.g, c.b].map(f32::to_bits);
-        assert!(expected.iter().filter(|c| !c.is_black()).count() > 32);
-        assert_eq!(
-            out.iter().map(bits).collect::<Vec<_>>(),
-            expected.iter().map(bits).collect::<Vec<_>>()
-        );
-        assert_eq!(batch.stats, tracer.stats);
+        });
     }
 }
