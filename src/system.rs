@@ -96,15 +96,21 @@ pub fn prefetch<T>(value: &T) {
     // From the line that holds the first byte to the one that holds the last.
     let offset = start as usize % 64;
     let lines = (offset + std::mem::size_of::<T>()).div_ceil(64);
+    prefetch_lines(start.wrapping_sub(offset), lines);
+}
+
+/// Asks for `lines` consecutive cache lines from address `p`.
+#[inline(always)]
+pub fn prefetch_lines(p: *const u8, lines: usize) {
     for line in 0..lines {
-        prefetch_line(start.wrapping_sub(offset).wrapping_add(64 * line));
+        prefetch_line(p.wrapping_add(64 * line));
     }
 }
 
 /// Asks for the cache line that holds address `p` (a no-op off x86-64). `p` need not point
 /// into an allocation: a prefetch is a hint that never faults.
 #[inline(always)]
-pub fn prefetch_line(p: *const u8) {
+fn prefetch_line(p: *const u8) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: prefetching never faults, whatever the address.
     unsafe {

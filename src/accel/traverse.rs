@@ -18,7 +18,7 @@
 //! box that holds a hit in (0, tmax) at an exit distance well above zero.
 
 use super::wide::{LEAF, WideNode, leaf_slots};
-use crate::system::prefetch_line;
+use crate::system::prefetch_lines;
 use glam::Vec3A;
 use std::mem::MaybeUninit;
 
@@ -213,14 +213,6 @@ fn prefetch_child(nodes: &[WideNode], code: u32, leaf_address: &impl Fn(u32) -> 
 #[inline(always)]
 pub(super) fn prefetch_node(node: &WideNode) {
     prefetch_lines((node as *const WideNode).cast(), 4);
-}
-
-/// Asks for `lines` consecutive cache lines from address `p`.
-#[inline(always)]
-fn prefetch_lines(p: *const u8, lines: usize) {
-    for line in 0..lines {
-        prefetch_line(p.wrapping_add(64 * line));
-    }
 }
 
 /// Shadow-ray traversal: stops at the first primitive that `blocks`. Children are visited in

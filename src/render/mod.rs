@@ -157,7 +157,7 @@ fn render_pass<O: RayObserver + Send>(
     wavefront: bool,
 ) -> Option<PassResult<O>> {
     let width = film.width;
-    let surface_only = wavefront && scene.surface_only();
+    let as_wavefront = wavefront && scene.surface_only();
     let results: Vec<TileResult<O>> = tiles
         .par_iter()
         .map(|tile| {
@@ -184,7 +184,7 @@ fn render_pass<O: RayObserver + Send>(
                     (scene.camera.generate_ray(film_point), sampler)
                 })
             };
-            if surface_only {
+            if as_wavefront {
                 // Batches of whole pixels' samples, traced as a wavefront; each pixel's
                 // samples are summed in order, as below.
                 let pixels: Vec<_> = pixels.collect();
