@@ -1,6 +1,6 @@
-//! The random numbers a sample draws. A render's sample draws its first
-//! [`QMC_DIMENSIONS`] numbers from Owen-scrambled Sobol points ([`sobol`]), stratified over
-//! the samples of its pixel, and the rest from a PCG stream; or, with `[film] sampler =
+//! The random numbers a sample draws. A render's sample draws its first [`QMC_PAIRS`] draws
+//! (a number or a pair of numbers each) from Owen-scrambled Sobol points ([`sobol`]),
+//! stratified over the samples of its pixel, and the rest from a PCG stream; or, with `[film] sampler =
 //! "independent"`, all from the PCG stream. Either way sample `i` of a pixel draws the same
 //! numbers whichever pass, process or machine renders it, so a render split into passes or
 //! sample ranges is the same render, and the image does not depend on how pixels are spread
@@ -39,19 +39,20 @@ impl SamplerKind {
     }
 }
 
-/// Dimensions a Sobol sample draws from scrambled points before it continues with the
-/// pseudo-random stream: the camera's 2 and about two bounces' light choice, light point,
-/// lobe choice and direction. Later dimensions gain little from stratification (a path that
-/// deep has diverged) and each scrambled point costs a few hashes where a PCG draw costs one
-/// multiply.
-pub const QMC_DIMENSIONS: u32 = 16;
+/// Draws a Sobol sample takes from scrambled points before it continues with the
+/// pseudo-random stream, one dimension pair each: a 2D draw takes both coordinates of its
+/// pair, a 1D draw the first. Eight cover the camera's jitter and about two bounces' light
+/// choice, light point, lobe choice and direction. Later draws gain little from
+/// stratification (a path that deep has diverged) and each scrambled point costs a few hashes
+/// where a PCG draw costs one multiply.
+pub const QMC_PAIRS: u32 = 8;
 
-/// A pixel's scramble seeds for each Sobol dimension, the same for all its samples: the index
-/// shuffles', the first coordinates' and the second coordinates' (each an array over the
-/// dimensions, as [`sobol::sample_all`] takes them).
+/// A pixel's scramble seeds for each Sobol dimension pair, the same for all its samples: the
+/// index shuffles', the first coordinates' and the second coordinates' (each an array over the
+/// pairs, as [`sobol::sample_all`] takes them).
 #[derive(Clone, Copy, Debug)]
 pub struct PixelScrambles {
-    seeds: [[u32; QMC_DIMENSIONS as usize]; 3],
+    seeds: [[u32; QMC_PAIRS as usize]; 3],
 }
 
 impl PixelScrambles {
@@ -62,23 +63,23 @@ impl PixelScrambles {
 
     pub fn new(seed: u64, pixel_index: u64) -> Self {
         let pixel = (pixel_hash(seed ^ 0x50b0_1000, pixel_index) >> 32) as u32;
-        let per_dimension: [[u32; 3]; QMC_DIMENSIONS as usize] =
+        let per_pair: [[u32; 3]; QMC_PAIRS as usize] =
             std::array::from_fn(|d| sobol::dimension_seeds(sobol::hash2(pixel, d as u32)));
         PixelScrambles {
-            seeds: std::array::from_fn(|k| per_dimension.map(|s| s[k])),
+            seeds: std::array::from_fn(|k| per_pair.map(|s| s[k])),
         }
     }
 }
 
-/// The scrambled-Sobol part of a sample's stream: every dimension's point for the sample,
-/// computed together when the sample starts.
+/// The scrambled-Sobol part of a sample's stream: every pair's point for the sample, computed
+/// together when the sample starts.
 #[derive(Clone, Copy, Debug)]
 struct Qmc {
-    /// Each dimension's first coordinate (also its value when drawn alone) and second.
-    x: [u32; QMC_DIMENSIONS as usize],
-    y: [u32; QMC_DIMENSIONS as usize],
-    /// The next dimension to draw.
-    dimension: u32,
+    /// Each pair's first coordinate (also its value when drawn alone) and second.
+    x: [u32; QMC_PAIRS as usize],
+    y: [u32; QMC_PAIRS as usize],
+    /// The next pair to draw from.
+    pair: u32,
 }
 
 /// A random stream, seeded from (scene seed, pixel index[, sample index]) alone.
@@ -120,8 +121,8 @@ impl Sampler {
 
     /// The stream of one sample of one pixel of a render, drawn as `kind` says. With
     /// `Independent` it is [`Sampler::for_sample`]'s stream; with `Sobol` its first
-    /// [`QMC_DIMENSIONS`] numbers come from the pixel's scrambled Sobol points and the rest
-    /// from that same stream.
+    /// [`QMC_PAIRS`] draws come from the pixel's scrambled Sobol points and the rest from that
+    /// same stream.
     pub fn for_render_sample(
         kind: SamplerKind,
         seed: u64,
@@ -143,35 +144,34 @@ impl Sampler {
         let mut s = Sampler::for_sample(seed, pixel_index, sample_index);
         s.qmc = scrambles.map(|scrambles| {
             let (x, y) = sobol::sample_all(sample_index, &scrambles.seeds);
-            Qmc { x, y, dimension: 0 }
+            Qmc { x, y, pair: 0 }
         });
         s
     }
 
-    /// Uniform in [0, 1): 24 bits, exactly representable in f32.
-    pub fn next_1d(&mut self) -> f32 {
-        if let Some(q) = &mut self.qmc
-            && q.dimension < QMC_DIMENSIONS
-        {
-            let d = q.dimension;
-            q.dimension += 1;
-            return sobol::to_unit(q.x[d as usize]);
-        }
-        sobol::to_unit(self.rng.next_u32())
+    /// The next scrambled point, while the sample has any left.
+    #[inline(always)]
+    fn next_point(&mut self) -> Option<(u32, u32)> {
+        let q = self.qmc.as_mut()?;
+        let d = q.pair as usize;
+        let point = (*q.x.get(d)?, q.y[d]);
+        q.pair += 1;
+        Some(point)
     }
 
-    /// Two numbers uniform in [0, 1)²; within the Sobol dimensions, one stratified pair.
+    /// Uniform in [0, 1): 24 bits, exactly representable in f32.
+    pub fn next_1d(&mut self) -> f32 {
+        let x = match self.next_point() {
+            Some((x, _)) => x,
+            None => self.rng.next_u32(),
+        };
+        sobol::to_unit(x)
+    }
+
+    /// Two numbers uniform in [0, 1)²; within the Sobol draws, one stratified pair.
     pub fn next_2d(&mut self) -> glam::Vec2 {
-        if let Some(q) = &mut self.qmc
-            && q.dimension < QMC_DIMENSIONS
-        {
-            if q.dimension + 2 <= QMC_DIMENSIONS {
-                let d = q.dimension as usize;
-                q.dimension += 2;
-                return glam::Vec2::new(sobol::to_unit(q.x[d]), sobol::to_unit(q.y[d]));
-            }
-            // One Sobol dimension left: the pair comes from the stream.
-            q.dimension = QMC_DIMENSIONS;
+        if let Some((x, y)) = self.next_point() {
+            return glam::Vec2::new(sobol::to_unit(x), sobol::to_unit(y));
         }
         let x = self.next_1d();
         glam::Vec2::new(x, self.next_1d())
@@ -208,6 +208,48 @@ mod tests {
             let x = a.next_1d();
             assert!((0.0..1.0).contains(&x));
             assert_eq!(x.to_bits(), b.next_1d().to_bits());
+        }
+    }
+
+    /// Each of a Sobol sample's first [`QMC_PAIRS`] draws, 1D or 2D in any order, takes its
+    /// own scrambled pair (no two draws see the same sequence): over a pixel's first 256 samples every such draw's first number
+    /// falls once in each 1/256 interval, and a 2D draw's pair is a (0, 8, 2)-net's points
+    /// (checked here in its 16 × 16 cells).
+    #[test]
+    fn every_sobol_draw_takes_a_stratified_pair_of_its_own() {
+        let n = 256u32;
+        let draws: Vec<bool> = (0..QMC_PAIRS).map(|k| k % 3 != 1).collect(); // true: 2D
+        let mut firsts = vec![Vec::new(); draws.len()];
+        let mut cells = vec![Vec::new(); draws.len()];
+        for sample in 0..n {
+            let mut s = Sampler::for_render_sample(SamplerKind::Sobol, 5, 77, sample);
+            for (k, &two) in draws.iter().enumerate() {
+                let (x, y) = if two {
+                    let v = s.next_2d();
+                    (v.x, Some(v.y))
+                } else {
+                    (s.next_1d(), None)
+                };
+                firsts[k].push((x * n as f32) as u32);
+                if let Some(y) = y {
+                    cells[k].push(((x * 16.0) as u32, (y * 16.0) as u32));
+                }
+            }
+        }
+        // Distinct pairs: no two draws see the same sequence.
+        for a in 0..draws.len() {
+            for b in a + 1..draws.len() {
+                assert_ne!(firsts[a], firsts[b], "draws {a} and {b} share a pair");
+            }
+        }
+        for k in 0..draws.len() {
+            firsts[k].sort();
+            assert_eq!(firsts[k], (0..n).collect::<Vec<_>>(), "draw {k}");
+            if draws[k] {
+                cells[k].sort();
+                cells[k].dedup();
+                assert_eq!(cells[k].len(), 256, "draw {k}: a 16 x 16 cell twice");
+            }
         }
     }
 
