@@ -148,9 +148,9 @@ impl Distribution1D {
         self.cdf[i + 1] - self.cdf[i]
     }
 
-    /// Chooses a bin with probability proportional to its value; returns (bin, pmf, u remapped
-    /// to [0,1) inside the bin, so the caller can reuse it).
-    pub fn sample_discrete(&self, u: f32) -> (usize, f64, f32) {
+    /// Chooses a bin with probability proportional to its value: (bin, pmf).
+    #[inline]
+    pub fn sample_bin(&self, u: f32) -> (usize, f64) {
         let u = u as f64;
         // Largest i with cdf[i] <= u, kept inside a bin of non-zero mass. The cdf does not
         // decrease, so the entries ≤ u are a prefix, their count the partition point: over a
@@ -166,9 +166,15 @@ impl Distribution1D {
         while self.discrete_pmf(i) == 0.0 && i > 0 {
             i -= 1;
         }
-        let pmf = self.discrete_pmf(i);
+        (i, self.discrete_pmf(i))
+    }
+
+    /// As [`Distribution1D::sample_bin`], with u remapped to [0, 1) inside the bin, so the
+    /// caller can reuse it: (bin, pmf, remapped u).
+    pub fn sample_discrete(&self, u: f32) -> (usize, f64, f32) {
+        let (i, pmf) = self.sample_bin(u);
         let remapped = if pmf > 0.0 {
-            ((u - self.cdf[i]) / pmf).clamp(0.0, 1.0 - f64::EPSILON)
+            ((u as f64 - self.cdf[i]) / pmf).clamp(0.0, 1.0 - f64::EPSILON)
         } else {
             0.0
         };
@@ -179,7 +185,7 @@ impl Distribution1D {
     pub fn sample_continuous(&self, u: f32) -> (f32, f32, usize) {
         let (i, pmf, du) = self.sample_discrete(u);
         let n = self.func.len() as f64;
-        let x = ((i as f64 + du as f64) / n).min(1.0 - f64::EPSILON as f64);
+        let x = ((i as f64 + du as f64) / n).min(1.0 - f64::EPSILON);
         (x as f32, (pmf * n) as f32, i)
     }
 

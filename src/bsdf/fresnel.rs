@@ -60,6 +60,42 @@ pub fn fresnel_conductor(cos_theta_i: f32, eta: f32, k: f32) -> f32 {
     (0.5 * (r_parallel.norm_sqr() + r_perpendicular.norm_sqr())) as f32
 }
 
+/// [`fresnel_conductor`] for three channels at once, in real arithmetic: with
+/// a² + b² = |n² − sin²θ| and a = Re √(n² − sin²θ), R_s = (a² + b² − 2a cos θ + cos²θ) /
+/// (a² + b² + 2a cos θ + cos²θ) and R_p = R_s (cos²θ (a² + b²) − 2a cos θ sin²θ + sin⁴θ) /
+/// (cos²θ (a² + b²) + 2a cos θ sin²θ + sin⁴θ) (Lagarde 2013, "Memo on Fresnel equations";
+/// pbrt-v3 section 8.2.1). The same reflectance as the complex form without its complex
+/// divisions and square root, and in f64 lanes the three channels share the instructions.
+pub fn fresnel_conductor_rgb(cos_theta_i: f32, eta: Rgb, k: Rgb) -> Rgb {
+    let cos = (cos_theta_i as f64).clamp(0.0, 1.0);
+    let cos2 = cos * cos;
+    let sin2 = 1.0 - cos2;
+    let (eta, k) = ([eta.r, eta.g, eta.b], [k.r, k.g, k.b]);
+    let mut r = [0.0f64; 3];
+    for c in 0..3 {
+        let (n, k) = (eta[c] as f64, k[c] as f64);
+        let t0 = n * n - k * k - sin2;
+        let a2b2 = (t0 * t0 + 4.0 * n * n * k * k).sqrt();
+        let a = (0.5 * (a2b2 + t0)).max(0.0).sqrt();
+        let (t1, t2) = (a2b2 + cos2, 2.0 * a * cos);
+        // t1 + t2 is 0 only for n = 1, k = 0 at grazing incidence, where R = 1 (the limit).
+        let rs = if t1 + t2 > 0.0 {
+            (t1 - t2) / (t1 + t2)
+        } else {
+            1.0
+        };
+        let (t3, t4) = (cos2 * a2b2 + sin2 * sin2, t2 * sin2);
+        // t3 + t4 is 0 only for n = k = 0 at normal incidence, where R_p = R_s.
+        let rp = if t3 + t4 > 0.0 {
+            rs * (t3 - t4) / (t3 + t4)
+        } else {
+            rs
+        };
+        r[c] = 0.5 * (rs + rp);
+    }
+    Rgb::new(r[0] as f32, r[1] as f32, r[2] as f32)
+}
+
 /// The conductor (η = 1, k) whose normal-incidence reflectance is `r` per channel: at normal
 /// incidence the conductor Fresnel is ((η − 1)² + k²)/((η + 1)² + k²) (Born & Wolf, 14.2), so
 /// with η = 1 it is k²/(4 + k²) and k = 2√(r/(1 − r)) (the parametrization pbrt-v4's
@@ -100,11 +136,7 @@ impl Fresnel {
     pub fn eval(&self, cos_theta: f32) -> Rgb {
         match *self {
             Fresnel::Dielectric { eta } => Rgb::splat(fresnel_dielectric(cos_theta, eta)),
-            Fresnel::Conductor { eta, k } => Rgb::new(
-                fresnel_conductor(cos_theta, eta.r, k.r),
-                fresnel_conductor(cos_theta, eta.g, k.g),
-                fresnel_conductor(cos_theta, eta.b, k.b),
-            ),
+            Fresnel::Conductor { eta, k } => fresnel_conductor_rgb(cos_theta, eta, k),
             Fresnel::One => Rgb::WHITE,
         }
     }
@@ -247,6 +279,45 @@ mod tests {
             (fresnel_conductor(0.0, 0.2, 3.6) - 1.0).abs() < 1e-6,
             "grazing reflects everything"
         );
+    }
+
+    /// The real-arithmetic conductor Fresnel against the complex form, channel by channel,
+    /// over metals' and dielectric-like indices and every angle: the same function, so only
+    /// f64 rounding (far below f32's) separates them.
+    #[test]
+    fn conductor_in_real_arithmetic_is_the_complex_form() {
+        let mut worst = 0.0f32;
+        for i in 0..=64 {
+            let cos = i as f32 / 64.0;
+            for (n, k) in [
+                (0.05f32, 0.0f32),
+                (0.2, 3.6),
+                (1.0, 0.0),
+                (1.5, 7.6),
+                (3.9, 0.3),
+            ]
+            .into_iter()
+            .chain((1..8).map(|j| (0.3 * j as f32, 1.4 * j as f32)))
+            {
+                let f = fresnel_conductor_rgb(cos, Rgb::new(n, 1.0, n), Rgb::new(k, 0.0, 2.0 * k));
+                for (got, (n, k)) in
+                    [f.r, f.g, f.b]
+                        .into_iter()
+                        .zip([(n, k), (1.0, 0.0), (n, 2.0 * k)])
+                {
+                    assert!(
+                        (0.0..=1.0).contains(&got),
+                        "{got} at cos {cos}, n {n}, k {k}"
+                    );
+                    let reference = fresnel_conductor(cos, n, k);
+                    // The complex form is 0/0 for an index-matched conductor at grazing.
+                    if reference.is_finite() {
+                        worst = worst.max((got - reference).abs());
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-6, "largest difference {worst}");
     }
 
     #[test]

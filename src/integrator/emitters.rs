@@ -56,7 +56,7 @@ impl<O: RayObserver> PathTracer<'_, O> {
             return None;
         }
         let distribution = self.scene.light_distribution.as_ref()?;
-        let (light_index, pmf, _) = distribution.sample_discrete(u_light);
+        let (light_index, pmf) = distribution.sample_bin(u_light);
         let ls = self.scene.lights[light_index].sample_li(si.p, u_point)?;
         let (f, scatter_pdf) = f_cos_pdf(ls.wi)?;
         if f.is_black() {

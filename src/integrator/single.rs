@@ -60,7 +60,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         let Some(distribution) = &self.scene.light_distribution else {
             return Rgb::BLACK;
         };
-        let (light_index, pmf, _) = distribution.sample_discrete(u_light);
+        let (light_index, pmf) = distribution.sample_bin(u_light);
         let light = &self.scene.lights[light_index];
         let eta = ss.eta;
 

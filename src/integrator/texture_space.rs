@@ -120,7 +120,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         let Some(distribution) = &scene.light_distribution else {
             return (Rgb::BLACK, 0.0);
         };
-        let (light, pmf, _) = distribution.sample_discrete(u_light);
+        let (light, pmf) = distribution.sample_bin(u_light);
         let Some(towards) = scene.lights[light].sample_li(si.p, u_point) else {
             return (Rgb::BLACK, 0.0);
         };

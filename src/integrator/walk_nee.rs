@@ -222,7 +222,7 @@ impl<'a, O: RayObserver> PathTracer<'a, O> {
         let Some(distribution) = &self.scene.light_distribution else {
             return Rgb::BLACK;
         };
-        let (light_index, pmf, _) = distribution.sample_discrete(u_light);
+        let (light_index, pmf) = distribution.sample_bin(u_light);
         let Light::Area(area) = &self.scene.lights[light_index] else {
             return Rgb::BLACK; // the walk's exits find the others with weight 1
         };
