@@ -79,7 +79,16 @@ impl GgxReflection {
         }
         let h = self.distribution.sample_visible(wo, u);
         let wi = 2.0 * wo.dot(h) * h - wo;
-        BsdfSample::reflection(wi, |wi| self.eval_pdf(wo, wi), LobeFlags::GLOSSY)
+        // The value and density at the sampled normal itself: the half vector of (wo, wi)
+        // is h again, up to rounding, so it is not formed a second time.
+        BsdfSample::reflection(
+            wi,
+            |wi| {
+                let t = self.distribution.terms(wo, wi, h, self.correlated);
+                (self.value(wo, wi, h, &t), Self::density(wo, h, &t))
+            },
+            LobeFlags::GLOSSY,
+        )
     }
 }
 
@@ -209,7 +218,7 @@ impl GgxDielectric {
         }
         let m = self.distribution.sample_visible(wo, u);
         let r = fresnel_dielectric(wo.dot(m), self.eta);
-        let (wi, lobe, eta) = if u_lobe < r {
+        let (wi, lobe, etap) = if u_lobe < r {
             let wi = 2.0 * wo.dot(m) * m - wo;
             if wi.z * wo.z <= 0.0 {
                 return None;
@@ -220,9 +229,23 @@ impl GgxDielectric {
             if wi.z * wo.z >= 0.0 {
                 return None;
             }
+            // The crossing's η_t/η_i is `half_vector`'s η' (wi's side over wo's).
             (wi, LobeFlags::TRANSMISSION, etap)
         };
-        let (f, pdf) = self.eval_pdf(wo, wi, mode);
+        // Both directions on the front side of m, as `half_vector` requires of a pair.
+        if m.dot(wi) * wi.z < 0.0 || m.dot(wo) * wo.z < 0.0 {
+            return None;
+        }
+        // The value and density at the sampled normal and its Fresnel term: the generalized
+        // half vector of (wo, wi) is m again, up to rounding, so neither is formed twice.
+        let k = DielectricGeometry {
+            m,
+            etap,
+            reflect: !lobe.contains(LobeFlags::TRANSMISSION),
+            fresnel: r,
+            terms: self.distribution.terms(wo, wi, m, self.correlated),
+        };
+        let (f, pdf) = (Self::value(wo, wi, mode, &k), Self::density(wo, wi, &k));
         if !(pdf > 0.0) || !f.is_finite() {
             return None;
         }
@@ -232,7 +255,81 @@ impl GgxDielectric {
             pdf,
             measure: Measure::SolidAngle,
             lobe: lobe.union(LobeFlags::GLOSSY),
-            eta,
+            eta: etap,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bsdf::microfacet::Ggx;
+
+    /// A sample's value and density, formed at the sampled normal, are `eval` and `pdf` of
+    /// the pair it returns (which form the half vector from the pair), to rounding: over
+    /// reflection and refraction, from outside and inside, conductor and dielectric.
+    #[test]
+    fn samples_carry_the_value_and_density_of_their_pair() {
+        let distribution = Microfacet::Ggx(Ggx {
+            alpha_x: 0.35,
+            alpha_y: 0.2,
+        });
+        let dielectrics = [1.5f32, 1.0 / 1.33].map(|eta| GgxDielectric {
+            distribution,
+            eta,
+            correlated: true,
+        });
+        let conductor = GgxReflection {
+            distribution,
+            fresnel: Fresnel::Conductor {
+                eta: Rgb::new(0.2, 0.9, 1.1),
+                k: Rgb::new(3.6, 2.6, 2.3),
+            },
+            correlated: false,
+        };
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-4 * a.abs().max(b.abs()) + 1e-7;
+        let (mut reflected, mut refracted) = (0, 0);
+        for i in 0..4000u32 {
+            let u = Vec2::new(
+                (i % 63) as f32 / 63.0 + 0.005,
+                (i / 63) as f32 / 64.0 + 0.004,
+            );
+            let u_lobe = ((i * 2654435761u32) >> 8) as f32 / 16_777_216.0;
+            let theta = 0.05 + 1.4 * ((i * 40503) % 997) as f32 / 997.0;
+            let side = if i % 2 == 0 { 1.0 } else { -1.0 };
+            let wo = Vec3::new(theta.sin() * 0.6, theta.sin() * 0.8, side * theta.cos());
+            for d in &dielectrics {
+                let Some(s) = d.sample(wo, u_lobe, u, TransportMode::Radiance) else {
+                    continue;
+                };
+                let (f, pdf) = d.eval_pdf(wo, s.wi_local, TransportMode::Radiance);
+                assert!(
+                    close(s.pdf, pdf),
+                    "{wo} -> {}: pdf {} vs {pdf}",
+                    s.wi_local,
+                    s.pdf
+                );
+                assert!(
+                    close(s.f.r, f.r),
+                    "{wo} -> {}: f {} vs {}",
+                    s.wi_local,
+                    s.f.r,
+                    f.r
+                );
+                if s.wi_local.z * wo.z > 0.0 {
+                    reflected += 1;
+                } else {
+                    refracted += 1;
+                }
+            }
+            if let Some(s) = conductor.sample(wo, u) {
+                let (f, pdf) = conductor.eval_pdf(wo, s.wi_local);
+                assert!(close(s.pdf, pdf) && close(s.f.g, f.g) && close(s.f.b, f.b));
+            }
+        }
+        assert!(
+            reflected > 500 && refracted > 2000,
+            "{reflected} {refracted}"
+        );
     }
 }
