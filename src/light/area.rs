@@ -109,8 +109,16 @@ impl AreaLight {
             }
             None => Vec2::ZERO,
         };
-        let li = self.emitted(n, -wi, uv);
-        let pdf = self.pdf_solid_angle(distance, wi, n);
+        // The side and the density from d itself rather than from wi = d/|d|, so neither
+        // waits for that division: the point faces p where n·d < 0 (`emitted`'s n·(−wi) > 0),
+        // and `pdf_solid_angle`'s d²/(|cos θ_l| A) is |d|³/(|n·d| A).
+        let n_dot_d = n.dot(d);
+        let li = if self.two_sided || n_dot_d < 0.0 {
+            self.radiance_at(uv)
+        } else {
+            Rgb::BLACK
+        };
+        let pdf = dist2 * distance / (n_dot_d.abs() * self.area);
         if li.is_black() || pdf == 0.0 || !pdf.is_finite() {
             return None;
         }
@@ -127,5 +135,56 @@ impl AreaLight {
     pub fn power(&self) -> f64 {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
         sides * std::f64::consts::PI * self.area as f64 * self.radiance.luminance() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A light sample carries the radiance `emitted` gives and the density `pdf_solid_angle`
+    /// gives for its point and direction (the MIS weights of emitter hits use those), from
+    /// points in front of the light, behind it and beside it, one- and two-sided.
+    #[test]
+    fn samples_carry_the_radiance_and_density_of_their_point() {
+        let triangles = vec![
+            [Vec3::ZERO, Vec3::X, Vec3::new(0.0, 0.0, 1.0)],
+            [Vec3::X, Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 0.0, 1.0)],
+        ];
+        let normals = vec![Vec3::NEG_Y; 2];
+        let (mut front, mut back) = (0, 0);
+        for two_sided in [false, true] {
+            let light = AreaLight::new(
+                Rgb::new(3.0, 2.0, 1.0),
+                two_sided,
+                triangles.clone(),
+                normals.clone(),
+            );
+            for i in 0..2000u32 {
+                let f = |k: u32| ((i.wrapping_mul(k) >> 7) % 1000) as f32 / 1000.0;
+                let p = Vec3::new(
+                    4.0 * f(2654435761) - 1.5,
+                    4.0 * f(40503) - 2.0,
+                    4.0 * f(9973) - 1.5,
+                );
+                let u = Vec2::new(f(69069) + 0.0005, f(1103515245) + 0.0005);
+                let Some(s) = light.sample_li(p, u) else {
+                    // Only a point in the light's plane, or one that sees the back of a
+                    // one-sided light, gets nothing.
+                    assert!(p.y == 0.0 || (!two_sided && p.y > 0.0), "{p}");
+                    back += 1;
+                    continue;
+                };
+                front += 1;
+                let expected_pdf = light.pdf_solid_angle(s.distance, s.wi, s.n_light);
+                assert!(
+                    (s.pdf - expected_pdf).abs() <= 1e-5 * expected_pdf,
+                    "{} vs {expected_pdf}",
+                    s.pdf
+                );
+                assert_eq!(s.li, light.emitted(s.n_light, -s.wi, Vec2::ZERO));
+            }
+        }
+        assert!(front > 2000 && back > 200, "{front} {back}");
     }
 }
