@@ -1,13 +1,11 @@
 //! Frames, warps from the unit square, tabulated distributions and the per-pixel random stream.
 
 use glam::{Vec2, Vec3};
-use std::f32::consts::{FRAC_PI_4, PI};
+use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 mod distribution;
-mod trig;
 
 pub use distribution::{Distribution1D, Distribution2D};
-pub use trig::{sin_cos_quarter, sin_cos_turn};
 
 /// The measure a pdf is expressed in. Estimators divide only by densities of the same measure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,21 +50,18 @@ impl Frame {
 }
 
 /// Shirley & Chiu 1997, "A Low Distortion Map Between Disk and Square", JGT 2(3), in the
-/// polar form of pbrt-v4 (section A.5.1). Its angle lies within π/4 of the x axis or of the
-/// y axis, so one [`sin_cos_quarter`] serves (cos(π/2 − a) = sin a).
+/// polar form of pbrt-v4 (section A.5.1).
 pub fn square_to_concentric_disk(u: Vec2) -> Vec2 {
     let o = 2.0 * u - Vec2::ONE;
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    if o.x.abs() > o.y.abs() {
-        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.y / o.x));
-        o.x * Vec2::new(c, s)
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, FRAC_PI_4 * (o.y / o.x))
     } else {
-        // θ = π/2 − a with a = π/4 · (o.x / o.y).
-        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.x / o.y));
-        o.y * Vec2::new(s, c)
-    }
+        (o.y, FRAC_PI_2 - FRAC_PI_4 * (o.x / o.y))
+    };
+    r * Vec2::new(theta.cos(), theta.sin())
 }
 
 /// Malley's method: project the concentric disk up to the hemisphere (pdf cos θ / π).
