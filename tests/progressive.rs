@@ -284,7 +284,7 @@ fn a_wavefront_render_has_the_bits_of_a_path_by_path_render() {
     let path_by_path =
         pool(2).install(|| lucent::render::render_in_one_pass(&scene, options, false));
     let one_pass = pool(1).install(|| lucent::render::render_in_one_pass(&scene, options, true));
-    // Passes of 1, 2 and 3 samples per pixel.
+    // Passes of 1 and then 5 samples per pixel.
     let passes =
         pool(2).install(|| lucent::render::render(&scene, options, &ProgressBar::hidden()));
     assert!(passes.stats.passes > 1);

@@ -32,6 +32,14 @@ const WAVEFRONT_PATHS: usize = 256;
 /// frequent. Pass sizes change no pixel (each sample has its own stream).
 const PASS_SECONDS: f64 = 2.0;
 
+/// A pass has at most this many times the samples per pixel of the one before. The first
+/// pass is one sample per pixel, to measure the time per sample; a pass's end waits for its
+/// slowest tile, so fewer passes idle the threads less (a 256-spp render of the surface
+/// harness scene: 4 passes instead of 9 with a growth of 2, 0.973 of the time on two threads
+/// over 24 alternating rounds), while the cap keeps one short pass's noisy timing from
+/// overshooting [`PASS_SECONDS`] by much.
+const PASS_GROWTH: u32 = 8;
+
 #[derive(Clone, Copy, Debug)]
 pub struct RenderOptions {
     pub spp: u32,
@@ -326,7 +334,7 @@ pub fn render_film(
         stats.passes += 1;
         let t = pass_start.elapsed().as_secs_f64().max(1e-6) / n as f64;
         seconds_per_spp = Some(t);
-        pass_spp = ((target / t) as u32).clamp(1, n.saturating_mul(2));
+        pass_spp = ((target / t) as u32).clamp(1, n.saturating_mul(PASS_GROWTH));
         if control
             .checkpoint_every
             .is_some_and(|every| last_checkpoint.elapsed() >= every)
