@@ -144,13 +144,30 @@ fn tiles(width: u32, height: u32) -> Vec<Tile> {
     out
 }
 
-/// A pass's new sums per tile, its statistics, and the tiles' observers.
-type PassResult<O> = (Vec<Vec<[f64; 3]>>, RenderStats, Vec<O>);
+/// What a pass gives, per tile in tile order: the new sums, the observer and how long the
+/// tile took (the next pass's order); and the pass's statistics.
+struct PassResult<O> {
+    sums: Vec<Vec<[f64; 3]>>,
+    stats: RenderStats,
+    observers: Vec<O>,
+    tile_seconds: Vec<f64>,
+}
 /// One tile's new sums, statistics and observer; None if the pass was stopped.
 type TileResult<O> = Option<(Vec<[f64; 3]>, RenderStats, O)>;
 
+/// The tiles dearest first, by their time in the last pass: the threads take tiles in this
+/// order as each finishes one, so a pass ends on a cheap tile rather than waiting for a dear
+/// one (the longest-processing-time rule, Graham 1969, "Bounds on multiprocessing timing
+/// anomalies").
+fn dearest_first(tile_seconds: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..tile_seconds.len()).collect();
+    order.sort_by(|&a, &b| tile_seconds[b].total_cmp(&tile_seconds[a]));
+    order
+}
+
 /// One pass: samples `first..last` of every pixel, added to the film's sums in sample order.
-/// Returns each tile's new sums, or None if `stop` fired (nothing is then changed).
+/// Returns each tile's new sums, or None if `stop` fired (nothing is then changed). The threads
+/// take the tiles in `order` (indices into `tiles`), each the next one left as it finishes one.
 /// `wavefront` traces the paths of a surface-only scene as a [`Wavefront`] (the same bits as
 /// path by path, faster).
 #[allow(clippy::too_many_arguments)]
@@ -158,6 +175,7 @@ fn render_pass<O: RayObserver + Send>(
     scene: &Scene,
     film: &Film,
     tiles: &[Tile],
+    order: &[usize],
     (first, last): (u32, u32),
     stop: &(dyn Fn() -> bool + Sync),
     progress: &ProgressBar,
@@ -166,84 +184,103 @@ fn render_pass<O: RayObserver + Send>(
 ) -> Option<PassResult<O>> {
     let width = film.width;
     let as_wavefront = wavefront && scene.surface_only();
-    let results: Vec<TileResult<O>> = tiles
-        .par_iter()
-        .map(|tile| {
-            let mut tracer = PathTracer::with_observer(scene, make_observer());
-            let mut stats = RenderStats::default();
-            let mut sums = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
-            let pixels = (tile.y0..tile.y1).flat_map(|y| {
-                (tile.x0..tile.x1).map(move |x| (x, y, y as u64 * width as u64 + x as u64))
-            });
-            // A pixel's samples of the pass: each one's camera ray and the sampler its path
-            // goes on drawing from.
-            let samples_of = |(x, y, pixel_index): (u32, u32, u64)| {
-                let scrambles =
-                    crate::sampler::PixelScrambles::for_kind(film.sampler, film.seed, pixel_index);
-                (first..last).map(move |s| {
-                    let mut sampler = Sampler::for_render_sample_with(
-                        scrambles.as_ref(),
-                        film.seed,
-                        pixel_index,
-                        s,
-                    );
-                    let jitter = sampler.next_2d();
-                    let film_point = Vec2::new(x as f32, y as f32) + jitter;
-                    (scene.camera.generate_ray(film_point), sampler)
-                })
-            };
-            if as_wavefront {
-                // Batches of whole pixels' samples, traced as a wavefront; each pixel's
-                // samples are summed in order, as below.
-                let pixels: Vec<_> = pixels.collect();
-                let per_pixel = (last - first) as usize;
-                let pixels_per_batch = (WAVEFRONT_PATHS / per_pixel).max(1);
-                let mut wavefront = Wavefront::default();
-                let mut radiance = Vec::new();
-                for batch in pixels.chunks(pixels_per_batch) {
-                    if stop() {
-                        return None;
-                    }
-                    let starts = batch.iter().flat_map(|&pixel| samples_of(pixel));
-                    wavefront.radiance(&mut tracer, starts, &mut radiance);
-                    for (&(_, _, pixel_index), samples) in
-                        batch.iter().zip(radiance.chunks(per_pixel))
-                    {
-                        let mut sum = film.sums[pixel_index as usize];
-                        for &l in samples {
-                            accumulate(&mut sum, l, &mut stats);
-                        }
-                        sums.push(sum);
-                    }
+    let render_tile = |tile: &Tile| -> TileResult<O> {
+        let mut tracer = PathTracer::with_observer(scene, make_observer());
+        let mut stats = RenderStats::default();
+        let mut sums = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
+        let pixels = (tile.y0..tile.y1).flat_map(|y| {
+            (tile.x0..tile.x1).map(move |x| (x, y, y as u64 * width as u64 + x as u64))
+        });
+        // A pixel's samples of the pass: each one's camera ray and the sampler its path
+        // goes on drawing from.
+        let samples_of = |(x, y, pixel_index): (u32, u32, u64)| {
+            let scrambles =
+                crate::sampler::PixelScrambles::for_kind(film.sampler, film.seed, pixel_index);
+            (first..last).map(move |s| {
+                let mut sampler =
+                    Sampler::for_render_sample_with(scrambles.as_ref(), film.seed, pixel_index, s);
+                let jitter = sampler.next_2d();
+                let film_point = Vec2::new(x as f32, y as f32) + jitter;
+                (scene.camera.generate_ray(film_point), sampler)
+            })
+        };
+        if as_wavefront {
+            // Batches of whole pixels' samples, traced as a wavefront; each pixel's
+            // samples are summed in order, as below.
+            let pixels: Vec<_> = pixels.collect();
+            let per_pixel = (last - first) as usize;
+            let pixels_per_batch = (WAVEFRONT_PATHS / per_pixel).max(1);
+            let mut wavefront = Wavefront::default();
+            let mut radiance = Vec::new();
+            for batch in pixels.chunks(pixels_per_batch) {
+                if stop() {
+                    return None;
                 }
-            } else {
-                for pixel in pixels {
-                    if stop() {
-                        return None;
-                    }
-                    let mut sum = film.sums[pixel.2 as usize];
-                    for (ray, mut sampler) in samples_of(pixel) {
-                        let l = tracer.radiance(ray, &mut sampler);
+                let starts = batch.iter().flat_map(|&pixel| samples_of(pixel));
+                wavefront.radiance(&mut tracer, starts, &mut radiance);
+                for (&(_, _, pixel_index), samples) in batch.iter().zip(radiance.chunks(per_pixel))
+                {
+                    let mut sum = film.sums[pixel_index as usize];
+                    for &l in samples {
                         accumulate(&mut sum, l, &mut stats);
                     }
                     sums.push(sum);
                 }
             }
-            stats.trace = tracer.stats;
-            progress.inc(sums.len() as u64 * (last - first) as u64);
-            Some((sums, stats, tracer.observer))
+        } else {
+            for pixel in pixels {
+                if stop() {
+                    return None;
+                }
+                let mut sum = film.sums[pixel.2 as usize];
+                for (ray, mut sampler) in samples_of(pixel) {
+                    let l = tracer.radiance(ray, &mut sampler);
+                    accumulate(&mut sum, l, &mut stats);
+                }
+                sums.push(sum);
+            }
+        }
+        stats.trace = tracer.stats;
+        progress.inc(sums.len() as u64 * (last - first) as u64);
+        Some((sums, stats, tracer.observer))
+    };
+    // One worker per thread, each taking the next tile of `order` until none is left.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done: Vec<Vec<(usize, TileResult<O>, f64)>> = (0..rayon::current_num_threads())
+        .into_par_iter()
+        .map(|_| {
+            let mut done = Vec::new();
+            while let Some(&index) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                let start = Instant::now();
+                let result = render_tile(&tiles[index]);
+                let stopped = result.is_none();
+                done.push((index, result, start.elapsed().as_secs_f64()));
+                if stopped {
+                    break;
+                }
+            }
+            done
         })
         .collect();
-    let mut stats = RenderStats::default();
-    let mut all_sums = Vec::with_capacity(results.len());
-    let mut observers = Vec::with_capacity(results.len());
-    for r in results {
-        let (sums, tile_stats, observer) = r?;
-        stats.add(&tile_stats);
-        all_sums.push(sums);
-        observers.push(observer);
+    let mut results: Vec<Option<(TileResult<O>, f64)>> = (0..tiles.len()).map(|_| None).collect();
+    for (index, result, seconds) in done.into_iter().flatten() {
+        results[index] = Some((result, seconds));
     }
-    Some((all_sums, stats, observers))
+    let mut pass = PassResult {
+        sums: Vec::with_capacity(tiles.len()),
+        stats: RenderStats::default(),
+        observers: Vec::with_capacity(tiles.len()),
+        tile_seconds: Vec::with_capacity(tiles.len()),
+    };
+    for r in results {
+        let (tile, seconds) = r?;
+        let (sums, tile_stats, observer) = tile?;
+        pass.stats.add(&tile_stats);
+        pass.sums.push(sums);
+        pass.observers.push(observer);
+        pass.tile_seconds.push(seconds);
+    }
+    Some(pass)
 }
 
 /// Adds a sample's radiance to its pixel's sum, or counts it dropped if it is not a finite,
@@ -296,6 +333,8 @@ pub fn render_film(
     let mut pass_spp: u32 = 1;
     let mut seconds_per_spp: Option<f64> = None;
     let mut last_checkpoint = Instant::now();
+    // The first pass takes the tiles in order; each later one dearest first.
+    let mut tile_seconds = vec![0.0; tiles.len()];
     let outcome = loop {
         if film.end >= end {
             break Stop::Finished;
@@ -312,10 +351,12 @@ pub fn render_film(
         }
         let pass_start = Instant::now();
         let last = film.end + n;
-        let Some((sums, pass_stats, _)) = render_pass(
+        let order = dearest_first(&tile_seconds);
+        let Some(pass) = render_pass(
             scene,
             film,
             &tiles,
+            &order,
             (film.end, last),
             &stop,
             progress,
@@ -328,9 +369,10 @@ pub fn render_film(
                 Stop::TimeLimit
             };
         };
-        commit_pass(film, &tiles, sums, last);
-        film.dropped += pass_stats.dropped_samples;
-        stats.add(&pass_stats);
+        commit_pass(film, &tiles, pass.sums, last);
+        film.dropped += pass.stats.dropped_samples;
+        stats.add(&pass.stats);
+        tile_seconds = pass.tile_seconds;
         stats.passes += 1;
         let t = pass_start.elapsed().as_secs_f64().max(1e-6) / n as f64;
         seconds_per_spp = Some(t);
@@ -406,10 +448,12 @@ fn one_pass<O: RayObserver + Send>(
     let mut film = Film::new(scene.film.width, scene.film.height, options.seed, 0, 0)
         .with_sampler(options.sampler);
     let tiles = tiles(film.width, film.height);
-    let (sums, mut stats, observers) = render_pass(
+    let order: Vec<usize> = (0..tiles.len()).collect();
+    let pass = render_pass(
         scene,
         &film,
         &tiles,
+        &order,
         (0, options.spp),
         &|| false,
         progress,
@@ -417,7 +461,8 @@ fn one_pass<O: RayObserver + Send>(
         wavefront,
     )
     .expect("a pass that is never stopped completes");
-    commit_pass(&mut film, &tiles, sums, options.spp);
+    commit_pass(&mut film, &tiles, pass.sums, options.spp);
+    let (mut stats, observers) = (pass.stats, pass.observers);
     stats.passes = 1;
     stats.wall_time = start.elapsed();
     (
@@ -427,4 +472,18 @@ fn one_pass<O: RayObserver + Send>(
         },
         observers,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tiles go dearest first, every tile once, and equal times (the first pass's zeros) keep
+    /// the tiles' own order.
+    #[test]
+    fn tiles_are_taken_dearest_first() {
+        assert_eq!(dearest_first(&[0.0; 5]), vec![0, 1, 2, 3, 4]);
+        let seconds = [0.2, 1.5, 0.2, 0.9, 3.0, 0.0];
+        assert_eq!(dearest_first(&seconds), vec![4, 1, 3, 0, 2, 5]);
+    }
 }
