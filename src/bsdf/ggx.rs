@@ -126,11 +126,13 @@ fn half_vector(wo: Vec3, wi: Vec3, eta: f32) -> Option<(Vec3, f32, bool)> {
     }
     let m = m.normalize();
     let m = if m.z < 0.0 { -m } else { m };
-    // Both directions must be on the front side of the microfacet they scatter at.
-    if m.dot(wi) * wi.z < 0.0 || m.dot(wo) * wo.z < 0.0 {
-        return None;
-    }
-    Some((m, etap, reflect))
+    faces_both(m, wo, wi).then_some((m, etap, reflect))
+}
+
+/// Whether both directions lie on the front side of the microfacet `m` they scatter at
+/// (each on the same side of m as of the macrosurface).
+fn faces_both(m: Vec3, wo: Vec3, wi: Vec3) -> bool {
+    m.dot(wi) * wi.z >= 0.0 && m.dot(wo) * wo.z >= 0.0
 }
 
 impl GgxDielectric {
@@ -232,8 +234,7 @@ impl GgxDielectric {
             // The crossing's η_t/η_i is `half_vector`'s η' (wi's side over wo's).
             (wi, LobeFlags::TRANSMISSION, etap)
         };
-        // Both directions on the front side of m, as `half_vector` requires of a pair.
-        if m.dot(wi) * wi.z < 0.0 || m.dot(wo) * wo.z < 0.0 {
+        if !faces_both(m, wo, wi) {
             return None;
         }
         // The value and density at the sampled normal and its Fresnel term: the generalized
@@ -287,6 +288,9 @@ mod tests {
             },
             correlated: false,
         };
+        // The pair's half vector, formed again from wi, differs from the sampled normal by a
+        // few ulps; D, G and the refraction Jacobian's squared denominator amplify that by at
+        // most some hundreds near grazing angles: 1e-4 relative.
         let close = |a: f32, b: f32| (a - b).abs() <= 1e-4 * a.abs().max(b.abs()) + 1e-7;
         let (mut reflected, mut refracted) = (0, 0);
         for i in 0..4000u32 {

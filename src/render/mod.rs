@@ -262,18 +262,18 @@ fn render_pass<O: RayObserver + Send>(
             done
         })
         .collect();
-    let mut results: Vec<Option<(TileResult<O>, f64)>> = (0..tiles.len()).map(|_| None).collect();
-    for (index, result, seconds) in done.into_iter().flatten() {
-        results[index] = Some((result, seconds));
+    let mut done: Vec<_> = done.into_iter().flatten().collect();
+    if done.len() < tiles.len() {
+        return None; // stopped before every tile was taken
     }
+    done.sort_unstable_by_key(|d| d.0);
     let mut pass = PassResult {
         sums: Vec::with_capacity(tiles.len()),
         stats: RenderStats::default(),
         observers: Vec::with_capacity(tiles.len()),
         tile_seconds: Vec::with_capacity(tiles.len()),
     };
-    for r in results {
-        let (tile, seconds) = r?;
+    for (_, tile, seconds) in done {
         let (sums, tile_stats, observer) = tile?;
         pass.stats.add(&tile_stats);
         pass.sums.push(sums);
