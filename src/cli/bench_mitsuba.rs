@@ -22,8 +22,9 @@ pub struct BenchMitsubaArgs {
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
     reference_spp: u32,
     /// Rounds of the time-per-sample measurement: each times one more Mitsuba and one more
-    /// lucent render back to back; the ratio printed is the median round's.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    /// lucent render back to back; the ratio printed is the median round's, with the
+    /// interval that holds the median ratio at 95% or more (from 6 rounds on).
+    #[arg(long, default_value_t = 11, value_parser = clap::value_parser!(u32).range(1..))]
     rounds: u32,
     /// The Python of a venv with Mitsuba 3 (default: $LUCENT_MITSUBA_PYTHON, then
     /// .venv-mitsuba/bin/python).

@@ -7,6 +7,9 @@ use crate::error::Result;
 use serde::Serialize;
 use std::path::Path;
 
+/// The confidence of the interval given for the median time ratio.
+pub const MEDIAN_CONFIDENCE: f64 = 0.95;
+
 /// One scene's pairing.
 #[derive(Clone, Debug, Serialize)]
 pub struct Pair {
@@ -24,6 +27,10 @@ pub struct Pair {
     pub time_per_sample_ratio: f64,
     /// The smallest and largest round's ratio.
     pub time_per_sample_ratio_range: (f64, f64),
+    /// Where the median ratio lies with at least [`MEDIAN_CONFIDENCE`] (order statistics of
+    /// the rounds; None with fewer than 6 rounds): the target of at most 1.0 is shown met
+    /// only if its upper end is.
+    pub time_per_sample_ratio_interval: Option<crate::stats::MedianInterval>,
     pub timing_rounds: usize,
     /// Per wall-time budget: lucent's time to reach Mitsuba's error over Mitsuba's.
     pub time_to_equal_error: Vec<(f64, f64)>,
@@ -65,6 +72,7 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
                 (lo.min(r), hi.max(r))
             });
         let timing_rounds = ratios.len();
+        let interval = crate::stats::median_interval(ratios.clone(), MEDIAN_CONFIDENCE);
         let ratio = crate::stats::median(ratios);
         pairs.push(Pair {
             scene: scene.display().to_string(),
@@ -75,6 +83,7 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
             mitsuba_us_per_sample: mitsuba_us,
             time_per_sample_ratio: ratio,
             time_per_sample_ratio_range: range,
+            time_per_sample_ratio_interval: interval,
             timing_rounds,
             time_to_equal_error: report
                 .equal_time
@@ -91,7 +100,7 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
 /// The pairs as a Markdown table.
 pub fn to_markdown(pairs: &[Pair]) -> String {
     let mut s = String::from(
-        "| scene | lucent / Mitsuba | lucent time / sample | Mitsuba time / sample | ratio | equal error: lucent's time / Mitsuba's (budget) | same expectation |\n|---|---|---|---|---|---|---|\n",
+        "| scene | lucent / Mitsuba | lucent time / sample | Mitsuba time / sample | ratio (range; where the median lies) | equal error: lucent's time / Mitsuba's (budget) | same expectation |\n|---|---|---|---|---|---|---|\n",
     );
     for p in pairs {
         let budgets: Vec<String> = p
@@ -99,7 +108,7 @@ pub fn to_markdown(pairs: &[Pair]) -> String {
             .iter()
             .map(|(b, r)| format!("{r:.2} ({b} s)"))
             .collect();
-        let ratio = if p.timing_rounds > 1 {
+        let mut ratio = if p.timing_rounds > 1 {
             format!(
                 "{:.2} ({:.2}–{:.2}, {} rounds)",
                 p.time_per_sample_ratio,
@@ -110,6 +119,14 @@ pub fn to_markdown(pairs: &[Pair]) -> String {
         } else {
             format!("{:.2}", p.time_per_sample_ratio)
         };
+        if let Some(i) = p.time_per_sample_ratio_interval {
+            ratio += &format!(
+                "; median in {:.2}–{:.2} ({:.0}%)",
+                i.lo,
+                i.hi,
+                100.0 * i.coverage
+            );
+        }
         s += &format!(
             "| {} | {} / {} | {:.2} µs | {:.2} µs | {} | {} | {} |\n",
             p.scene,

@@ -3,6 +3,10 @@
 //! pooled and the significance corrected for multiple tests (Šidák 1967). It checks every
 //! sampler in lucent, BSDF directions and profile radii alike.
 
+mod order;
+
+pub use order::{MedianInterval, median, median_interval, quantile};
+
 use crate::math::Sampler;
 use glam::Vec3;
 use std::f64::consts::PI;
@@ -25,33 +29,6 @@ impl Chi2Outcome {
     pub fn passes(&self, alpha: f64) -> bool {
         self.p_value >= alpha
     }
-}
-
-/// The median of `values` (the mean of the middle two for an even count; NaN if empty): the
-/// benchmarks' summary of repeated timings on a machine whose speed drifts.
-pub fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => values[n / 2],
-        _ => 0.5 * (values[n / 2 - 1] + values[n / 2]),
-    }
-}
-
-/// The `q` quantile of `values` (q in [0, 1]), interpolated linearly between the order
-/// statistics at positions q·(n − 1) (Hyndman & Fan 1996, definition 7; its q = 0.5 is the
-/// median); NaN if empty.
-pub fn quantile(mut values: Vec<f64>, q: f64) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let Some(last) = values.len().checked_sub(1) else {
-        return f64::NAN;
-    };
-    let position = q.clamp(0.0, 1.0) * last as f64;
-    let below = position.floor() as usize;
-    let above = (below + 1).min(last);
-    let t = position - below as f64;
-    values[below] + t * (values[above] - values[below])
 }
 
 /// Per-test significance that keeps the family-wise error at `family_alpha` over `tests`
@@ -349,29 +326,6 @@ pub fn chi2_interval(
 mod tests {
     use super::*;
 
-    /// Definition 7 by hand: for 1..=5 the quartiles are 2 and 4; for 1..=4 the 0.25 quantile
-    /// lies a quarter of the way from 1 to 2 of the way along 3 steps (1.75); q = 0.5 is the
-    /// median for odd and even counts; the ends are the extremes.
-    #[test]
-    fn quantiles_interpolate_between_order_statistics() {
-        let five = vec![5.0, 1.0, 4.0, 2.0, 3.0];
-        assert_eq!(quantile(five.clone(), 0.25), 2.0);
-        assert_eq!(quantile(five.clone(), 0.75), 4.0);
-        assert_eq!(quantile(five.clone(), 0.5), median(five.clone()));
-        let four = vec![4.0, 2.0, 1.0, 3.0];
-        assert_eq!(quantile(four.clone(), 0.25), 1.75);
-        assert_eq!(quantile(four.clone(), 0.5), median(four.clone()));
-        assert_eq!(quantile(four.clone(), 0.0), 1.0);
-        assert_eq!(quantile(four, 1.0), 4.0);
-        assert!(quantile(Vec::new(), 0.5).is_nan());
-    }
-
-    #[test]
-    fn median_of_odd_and_even_counts() {
-        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert!(median(Vec::new()).is_nan());
-    }
     use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
 
     #[test]
