@@ -47,7 +47,7 @@ pub struct MedianInterval {
 /// 1 − 2·P(B ≤ k − 1), B ~ Binomial(n, ½), is at least `confidence`. The true median lies
 /// below x₍ₖ₎ only if fewer than k of the n values fall below it, and each does with
 /// probability ½ whatever the distribution. None if even (x₍₁₎, x₍ₙ₎) covers less than
-/// `confidence` (below 0.95: fewer than 6 values), or if a value is NaN.
+/// `confidence` (at 0.95: with fewer than 6 values), or if a value is NaN.
 pub fn median_interval(mut values: Vec<f64>, confidence: f64) -> Option<MedianInterval> {
     if values.iter().any(|v| v.is_nan()) {
         return None;
