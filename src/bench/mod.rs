@@ -65,6 +65,11 @@ pub struct BenchReport {
     pub obvhs_shadow_rays_per_second: f64,
     pub obvhs_mixed_rays_per_second: f64,
     pub renderer_share_of_bare_obvhs: f64,
+    /// Each repeat's render over its own bare obvhs searches (a render and the searches it is
+    /// set against seconds apart, where this machine's speed drifts between minutes): their
+    /// median, and the interval that holds it with at least 95% (from 6 repeats on).
+    pub renderer_share_of_bare_obvhs_median: f64,
+    pub renderer_share_of_bare_obvhs_interval: Option<crate::stats::MedianInterval>,
     /// The alternative: obvhs's own (PLOC-built) CwBvh on the same closest-hit rays.
     pub ploc_build_ms: f64,
     pub ploc_closest_rays_per_second: f64,
@@ -131,9 +136,11 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     let mut render_rays = 0;
     let (mut best_closest, mut best_shadow) = (f64::INFINITY, f64::INFINITY);
     let (mut obvhs_closest, mut obvhs_shadow) = (f64::INFINITY, f64::INFINITY);
+    let mut shares = Vec::with_capacity(repeats);
     for _ in 0..repeats {
         let out = render(scene, options, &hidden);
-        best_render = best_render.min(out.stats.wall_time.as_secs_f64());
+        let render_seconds = out.stats.wall_time.as_secs_f64();
+        best_render = best_render.min(render_seconds);
         render_rays = out.stats.trace.rays();
         let (t, _) = time_parallel(&closest, |r| scene.accel.intersect(r).is_some());
         best_closest = best_closest.min(t.as_secs_f64());
@@ -141,8 +148,13 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         best_shadow = best_shadow.min(t.as_secs_f64());
         let (t, _) = time_parallel(&closest, |r| scene.accel.intersect_by_obvhs(r).is_some());
         obvhs_closest = obvhs_closest.min(t.as_secs_f64());
-        let (t, _) = time_parallel(&shadow, |r| scene.accel.occluded_by_obvhs(r));
-        obvhs_shadow = obvhs_shadow.min(t.as_secs_f64());
+        let (t_shadow, _) = time_parallel(&shadow, |r| scene.accel.occluded_by_obvhs(r));
+        obvhs_shadow = obvhs_shadow.min(t_shadow.as_secs_f64());
+        // Rays per second of the render over those of this repeat's obvhs searches.
+        shares.push(
+            render_rays as f64 / render_seconds * (t.as_secs_f64() + t_shadow.as_secs_f64())
+                / (closest.len() + shadow.len()) as f64,
+        );
     }
     let (mut ploc_build, mut ploc_trace) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
@@ -176,6 +188,11 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         obvhs_shadow_rays_per_second: shadow.len() as f64 / obvhs_shadow,
         obvhs_mixed_rays_per_second: obvhs_mixed,
         renderer_share_of_bare_obvhs: render_rps / obvhs_mixed,
+        renderer_share_of_bare_obvhs_interval: crate::stats::median_interval(
+            shares.clone(),
+            crate::harness::paired::MEDIAN_CONFIDENCE,
+        ),
+        renderer_share_of_bare_obvhs_median: crate::stats::median(shares),
         ploc_build_ms: ploc_build * 1e3,
         ploc_closest_rays_per_second: closest.len() as f64 / ploc_trace,
     }

@@ -106,6 +106,21 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "renderer / bare obvhs  {:.0}% (of obvhs's own traversal's; issue 14's target: at least 75%)",
         100.0 * r.renderer_share_of_bare_obvhs
     );
+    let interval = r
+        .renderer_share_of_bare_obvhs_interval
+        .map_or(String::new(), |i| {
+            format!(
+                ", the median within {:.0}-{:.0}% ({:.0}% confidence)",
+                100.0 * i.lo,
+                100.0 * i.hi,
+                100.0 * i.coverage
+            )
+        });
+    out!(
+        "  repeat by repeat     median {:.0}% over {} repeats{interval}",
+        100.0 * r.renderer_share_of_bare_obvhs_median,
+        a.repeats
+    );
     out!(
         "obvhs PLOC CwBvh       build {:.1} ms, closest hit {:.2} Mrays/s on the same rays (lucent builds with binned SAH)",
         r.ploc_build_ms,
