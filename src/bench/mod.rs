@@ -190,7 +190,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         renderer_share_of_bare_obvhs: render_rps / obvhs_mixed,
         renderer_share_of_bare_obvhs_interval: crate::stats::median_interval(
             shares.clone(),
-            crate::harness::paired::MEDIAN_CONFIDENCE,
+            crate::stats::TIMING_CONFIDENCE,
         ),
         renderer_share_of_bare_obvhs_median: crate::stats::median(shares),
         ploc_build_ms: ploc_build * 1e3,

@@ -7,9 +7,6 @@ use crate::error::Result;
 use serde::Serialize;
 use std::path::Path;
 
-/// The confidence of the interval given for the median time ratio.
-pub const MEDIAN_CONFIDENCE: f64 = 0.95;
-
 /// One scene's pairing.
 #[derive(Clone, Debug, Serialize)]
 pub struct Pair {
@@ -27,7 +24,7 @@ pub struct Pair {
     pub time_per_sample_ratio: f64,
     /// The smallest and largest round's ratio.
     pub time_per_sample_ratio_range: (f64, f64),
-    /// Where the median ratio lies with at least [`MEDIAN_CONFIDENCE`] (order statistics of
+    /// Where the median ratio lies with at least [`crate::stats::TIMING_CONFIDENCE`] (order statistics of
     /// the rounds; None with fewer than 6 rounds): the target of at most 1.0 is shown met
     /// only if its upper end is.
     pub time_per_sample_ratio_interval: Option<crate::stats::MedianInterval>,
@@ -72,7 +69,8 @@ pub fn pairs(scenes: &[&Path], out: &Path, o: &HarnessOptions) -> Result<Vec<Pai
                 (lo.min(r), hi.max(r))
             });
         let timing_rounds = ratios.len();
-        let interval = crate::stats::median_interval(ratios.clone(), MEDIAN_CONFIDENCE);
+        let interval =
+            crate::stats::median_interval(ratios.clone(), crate::stats::TIMING_CONFIDENCE);
         let ratio = crate::stats::median(ratios);
         pairs.push(Pair {
             scene: scene.display().to_string(),

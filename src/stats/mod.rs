@@ -5,7 +5,7 @@
 
 mod order;
 
-pub use order::{MedianInterval, median, median_interval, quantile};
+pub use order::{MedianInterval, TIMING_CONFIDENCE, median, median_interval, quantile};
 
 use crate::math::Sampler;
 use glam::Vec3;

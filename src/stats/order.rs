@@ -31,6 +31,9 @@ pub fn quantile(mut values: Vec<f64>, q: f64) -> f64 {
     values[below] + t * (values[above] - values[below])
 }
 
+/// The confidence of the intervals that the benchmarks give for their medians.
+pub const TIMING_CONFIDENCE: f64 = 0.95;
+
 /// A confidence interval for a median from order statistics.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct MedianInterval {
