@@ -109,12 +109,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let interval = r
         .renderer_share_of_bare_obvhs_interval
         .map_or(String::new(), |i| {
-            format!(
-                ", the median within {:.0}-{:.0}% ({:.0}% confidence)",
-                100.0 * i.lo,
-                100.0 * i.hi,
-                100.0 * i.coverage
-            )
+            format!(", the median within {}", i.describe(100.0, 0, "%"))
         });
     out!(
         "  repeat by repeat     median {:.0}% over {} repeats{interval}",

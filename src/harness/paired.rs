@@ -24,9 +24,9 @@ pub struct Pair {
     pub time_per_sample_ratio: f64,
     /// The smallest and largest round's ratio.
     pub time_per_sample_ratio_range: (f64, f64),
-    /// Where the median ratio lies with at least [`crate::stats::TIMING_CONFIDENCE`] (order statistics of
-    /// the rounds; None with fewer than 6 rounds): the target of at most 1.0 is shown met
-    /// only if its upper end is.
+    /// Where the median ratio lies with at least [`crate::stats::TIMING_CONFIDENCE`] (order
+    /// statistics of the rounds; None with fewer than 6 rounds): the target of at most 1.0 is
+    /// shown met only if its upper end is.
     pub time_per_sample_ratio_interval: Option<crate::stats::MedianInterval>,
     pub timing_rounds: usize,
     /// Per wall-time budget: lucent's time to reach Mitsuba's error over Mitsuba's.
@@ -118,12 +118,7 @@ pub fn to_markdown(pairs: &[Pair]) -> String {
             format!("{:.2}", p.time_per_sample_ratio)
         };
         if let Some(i) = p.time_per_sample_ratio_interval {
-            ratio += &format!(
-                "; median in {:.2}–{:.2} ({:.0}%)",
-                i.lo,
-                i.hi,
-                100.0 * i.coverage
-            );
+            ratio += &format!("; median in {}", i.describe(1.0, 2, ""));
         }
         s += &format!(
             "| {} | {} / {} | {:.2} µs | {:.2} µs | {} | {} | {} |\n",

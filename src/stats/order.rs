@@ -44,6 +44,21 @@ pub struct MedianInterval {
     pub coverage: f64,
 }
 
+impl MedianInterval {
+    /// "lo–hi`unit` (coverage%)", the ends multiplied by `scale` (100 for percentages) and
+    /// given to `decimals` places.
+    pub fn describe(&self, scale: f64, decimals: usize, unit: &str) -> String {
+        format!(
+            "{:.*}–{:.*}{unit} ({:.0}%)",
+            decimals,
+            scale * self.lo,
+            decimals,
+            scale * self.hi,
+            100.0 * self.coverage
+        )
+    }
+}
+
 /// The distribution-free confidence interval for the median of `values` (the sign-test
 /// interval; Conover 1999, "Practical Nonparametric Statistics", 3rd ed., section 3.2): the
 /// order statistics (x₍ₖ₎, x₍ₙ₊₁₋ₖ₎) with the largest k whose coverage
@@ -120,6 +135,7 @@ mod tests {
         assert!((i.coverage - (1.0 - 2.0 * 12.0 / 2048.0)).abs() < 1e-12);
         let i = median_interval(values.clone(), 0.9).unwrap();
         assert_eq!((i.lo, i.hi), (3.0, 9.0));
+        assert_eq!(i.describe(10.0, 1, " mm"), "30.0–90.0 mm (93%)");
         assert!((i.coverage - (1.0 - 2.0 * 67.0 / 2048.0)).abs() < 1e-12);
         assert_eq!(median_interval(vec![1.0, 2.0, 3.0, 4.0, 5.0], 0.95), None);
         let five = median_interval(vec![1.0, 2.0, 3.0, 4.0, 5.0], 0.9).unwrap();
