@@ -136,6 +136,10 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
     let mut render_rays = 0;
     let (mut best_closest, mut best_shadow) = (f64::INFINITY, f64::INFINITY);
     let (mut obvhs_closest, mut obvhs_shadow) = (f64::INFINITY, f64::INFINITY);
+    // Mixed throughput: both recorded ray sets over the time of both searches.
+    let mixed = |closest_seconds: f64, shadow_seconds: f64| {
+        (closest.len() + shadow.len()) as f64 / (closest_seconds + shadow_seconds)
+    };
     let mut shares = Vec::with_capacity(repeats);
     for _ in 0..repeats {
         let out = render(scene, options, &hidden);
@@ -152,8 +156,7 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         obvhs_shadow = obvhs_shadow.min(t_shadow.as_secs_f64());
         // Rays per second of the render over those of this repeat's obvhs searches.
         shares.push(
-            render_rays as f64 / render_seconds * (t.as_secs_f64() + t_shadow.as_secs_f64())
-                / (closest.len() + shadow.len()) as f64,
+            render_rays as f64 / render_seconds / mixed(t.as_secs_f64(), t_shadow.as_secs_f64()),
         );
     }
     let (mut ploc_build, mut ploc_trace) = (f64::INFINITY, f64::INFINITY);
@@ -168,8 +171,8 @@ pub fn run(scene: &Scene, spp: u32, repeats: usize) -> BenchReport {
         ploc_trace = ploc_trace.min(t.as_secs_f64());
     }
     let render_rps = render_rays as f64 / best_render;
-    let bare_mixed = (closest.len() + shadow.len()) as f64 / (best_closest + best_shadow);
-    let obvhs_mixed = (closest.len() + shadow.len()) as f64 / (obvhs_closest + obvhs_shadow);
+    let bare_mixed = mixed(best_closest, best_shadow);
+    let obvhs_mixed = mixed(obvhs_closest, obvhs_shadow);
     BenchReport {
         triangles: scene.accel.triangle_count(),
         threads: rayon::current_num_threads(),
